@@ -33,11 +33,11 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import fsolve
 
-from spherikin import fastpath
 from spherikin import sweep as sw
+from spherikin.backends import compiled
+from spherikin.geometry import rotation_matrix
+from spherikin.kinematics.velocity import loop_equations
 from spherikin.spec import load_mechanism
-from spherikin.sphere import rotation_matrix
-from spherikin.velocity import loop_equations
 
 HERE = Path(__file__).resolve().parent
 
@@ -56,7 +56,7 @@ def best(fun, repeats: int = 3) -> tuple[float, float]:
 def four_bar_poses(n: int) -> tuple[object, np.ndarray, np.ndarray]:
     mech = load_mechanism("four-bar")
     theta = np.linspace(0.0, 2 * np.pi, n)
-    axes, _ = fastpath.closed_form_poses(mech, theta[:, None], fastpath.file_mode(mech))
+    axes, _ = compiled.closed_form_poses(mech, theta[:, None], compiled.file_mode(mech))
     return mech, theta, axes
 
 
@@ -64,7 +64,7 @@ def bench_four_bar(n: int) -> dict[str, float]:
     mech, theta, axes = four_bar_poses(n)
     sw.analyze_poses(mech, axes[:4096])  # compile / load the cache
     wall, cpu = best(lambda: sw.analyze_poses(mech, axes, engine="compiled"))
-    pw, pc = best(lambda: fastpath.closed_form_poses(mech, theta[:, None], fastpath.file_mode(mech)))
+    pw, pc = best(lambda: compiled.closed_form_poses(mech, theta[:, None], compiled.file_mode(mech)))
     m = min(n, 100_000)
     nw, _nc = best(lambda: sw.analyze_poses(mech, axes[:m], engine="numpy"), 1)
     return {"n": n, "wall": wall, "cpu": cpu, "poses_wall": pw, "poses_cpu": pc, "numpy_rate": m / nw}
@@ -173,8 +173,8 @@ def main() -> None:
         "",
         (f"Date: {datetime.datetime.now(datetime.UTC).strftime('%Y-%m-%d %H:%M UTC')}; "
         f"Python {platform.python_version()}, NumPy {np.__version__}, numba "
-        f"{'{}'.format(__import__('numba').__version__) if fastpath.HAVE_NUMBA else 'not installed'}; "
-        f"threads: {__import__('numba').get_num_threads() if fastpath.HAVE_NUMBA else 1}."),
+        f"{'{}'.format(__import__('numba').__version__) if compiled.HAVE_NUMBA else 'not installed'}; "
+        f"threads: {__import__('numba').get_num_threads() if compiled.HAVE_NUMBA else 1}."),
         "Made by `python benchmarks/bench.py` (the tables) and `python benchmarks/profile_kernel.py`.",
         "",
         "## Machine",

@@ -545,7 +545,7 @@ def null_space_type(mech: Mechanism, axes: np.ndarray, inputs: Sequence[str], lo
     """
     from scipy.linalg import null_space
 
-    from spherikin.velocity import loop_equations, relative_velocity_map, selector
+    from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 
     m = loop_equations(mech, axes)
     if locked:

@@ -17,10 +17,15 @@ import pytest
 import yaml
 
 from spherikin.cli import main
+from spherikin.kinematics.poles import InstantPoles, instant_poles, mechanism_kennedy_plan
+from spherikin.kinematics.velocity import (
+    loop_equations,
+    relative_velocity_map,
+    selector,
+    velocity_analysis,
+)
 from spherikin.model import Mechanism
-from spherikin.poles import InstantPoles, instant_poles, mechanism_kennedy_plan
 from spherikin.spec import builtin_names, builtin_text, load_file, load_mechanism, load_text
-from spherikin.velocity import loop_equations, relative_velocity_map, selector, velocity_analysis
 
 DATA = Path(__file__).parent / "data"
 
@@ -347,15 +352,15 @@ def test_kennedy_retries_with_later_third_links():
     """The shaper with the ram guide's pole on the great circle through A and D: the circles
     first planned for P_51 (through the frame and the rocker) coincide at every pose; the
     construction retries with third links known later and still finds P_51 geometrically."""
-    from spherikin import sphere
-    from spherikin.poles import instant_poles
+    from spherikin import geometry
+    from spherikin.kinematics.poles import instant_poles
 
     mech = load_mechanism("shaper")
     axes = mech.axes.copy()
     j = mech.joint_index
-    normal = sphere.normalize(np.cross(axes[j["A"]], axes[j["D"]]))
+    normal = geometry.normalize(np.cross(axes[j["A"]], axes[j["D"]]))
     guide = axes[j["guide"]]
-    axes[j["guide"]] = sphere.normalize(guide - (guide @ normal) * normal)
+    axes[j["guide"]] = geometry.normalize(guide - (guide @ normal) * normal)
     pole = instant_poles(mech, axes).get("ram", "crank")
     assert pole.source == "kennedy"
     assert pole.discrepancy is not None and pole.discrepancy < 1e-9
@@ -365,11 +370,11 @@ def test_kennedy_retries_with_later_third_links():
 def test_with_axes_carries_slider_points(name):
     """A rigid turn of the whole pose turns every slider's `at` with it; any new pose keeps
     `at` on its guide (perpendicular to the slider axis)."""
-    from spherikin import sphere
+    from spherikin import geometry
     from spherikin.position import solve_inputs
 
     mech = load_mechanism(name)
-    turn = sphere.rotation_matrix(sphere.normalize([0.3, -0.5, 0.8]), 0.7)
+    turn = geometry.rotation_matrix(geometry.normalize([0.3, -0.5, 0.8]), 0.7)
     turned = mech.with_axes(mech.axes @ turn.T)
     for old, new in zip(mech.joints, turned.joints):
         if old.at is not None:

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from randmech import random_mechanism, reference_velocities
-from spherikin import sphere
+from spherikin import geometry
 from spherikin.cli import main
 from spherikin.model import Mechanism
 from spherikin.spec import builtin_names, builtin_text, load_mechanism
@@ -76,16 +76,16 @@ def _check_json(data: dict[str, Any], mech: Mechanism) -> None:
         point = np.array(p["point"], dtype=float)
         assert point.shape == (3,)
         assert abs(np.linalg.norm(point) - 1.0) < 1e-12
-        assert sphere.on_positive_shell(point)
+        assert geometry.on_positive_shell(point)
         if p["primary"]:
-            assert float(sphere.axis_angle(point, axes[pair])) < 1e-15
+            assert float(geometry.axis_angle(point, axes[pair])) < 1e-15
         w = ref.relative(idx[p["links"][0]], idx[p["links"][1]])
         rank = np.linalg.matrix_rank(w, tol=1e-9) if w.shape[1] else 0
         if rank >= 2:
             assert not p["determined"], f"{p['links']}: the relative axis depends on the input rates"
         elif rank == 1:
             direction = np.linalg.svd(w)[0][:, 0]
-            assert float(sphere.axis_angle(point, direction)) < 1e-9, p["links"]
+            assert float(geometry.axis_angle(point, direction)) < 1e-9, p["links"]
 
 
 # ---------------------------------------------------------------------- --json
@@ -141,7 +141,7 @@ def test_analyze_json_after_turning_the_input(capsys: pytest.CaptureFixture[str]
     data = _analyze_json(capsys, "four-bar", "--input", "A=30")
     a, b = np.array(mech.joints[0].axis), np.array(mech.joints[1].axis)
     np.testing.assert_allclose(data["pose"]["A"], a, atol=1e-12)  # on the frame
-    np.testing.assert_allclose(data["pose"]["B"], sphere.rotation_matrix(a, np.radians(30)) @ b, atol=1e-9)
+    np.testing.assert_allclose(data["pose"]["B"], geometry.rotation_matrix(a, np.radians(30)) @ b, atol=1e-9)
     _check_json(data, mech.with_axes(np.array([data["pose"][j.name] for j in mech.joints])))
 
 

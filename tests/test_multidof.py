@@ -15,11 +15,11 @@ from scipy.linalg import null_space
 from scipy.optimize import brentq
 
 from randmech import null_space_type
-from spherikin import sphere
+from spherikin import geometry
 from spherikin.cli import main
+from spherikin.kinematics.singularity import analyze_multi_dof
+from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
-from spherikin.singularity import analyze_multi_dof
-from spherikin.velocity import loop_equations, relative_velocity_map, selector
 
 
 def five_bar() -> Mechanism:
@@ -56,7 +56,7 @@ def _mech(links, joints, inputs, output, types=None) -> Mechanism:
 
 
 def on_circle(p, q, angle):
-    n = sphere.normalize(np.cross(p, q))
+    n = geometry.normalize(np.cross(p, q))
     return np.cos(angle) * p + np.sin(angle) * np.cross(n, p)
 
 
@@ -72,7 +72,7 @@ def truth(mech: Mechanism, axes: np.ndarray) -> str:
 def test_five_bar_statements(seed):
     rng = np.random.default_rng(seed)
     mech = five_bar()
-    a1, a2, b1, b2, c = sphere.normalize(rng.normal(size=(5, 3)))
+    a1, a2, b1, b2, c = geometry.normalize(rng.normal(size=(5, 3)))
     cases = {
         "none": ([a1, a2, b1, c, b2], []),
         "I": ([a1, a2, b1, on_circle(a1, b1, rng.uniform(0.4, 2.7)), b2], ["1a"]),  # links 1 and 3 aligned
@@ -89,12 +89,12 @@ def test_five_bar_statements(seed):
     res = analyze_multi_dof(mech, np.array(cases["I"][0]))
     sub1 = res.submechanisms[0]
     assert sub1.input == "A1" and sub1.result.singularity.conditions == ["8b"]
-    assert sphere.axis_angle(sub1.h_pole, sphere.to_positive_shell(a1)) < 1e-9
+    assert geometry.axis_angle(sub1.h_pole, geometry.to_positive_shell(a1)) < 1e-9
     # type II: the two P_i coincide (statement 3) and H_i = P_i in both
     res = analyze_multi_dof(mech, np.array(cases["II"][0]))
-    assert sphere.axis_angle(res.submechanisms[0].pole, res.submechanisms[1].pole) < 1e-9
+    assert geometry.axis_angle(res.submechanisms[0].pole, res.submechanisms[1].pole) < 1e-9
     for sub in res.submechanisms:
-        assert sphere.axis_angle(sub.h_pole, sub.pole) < 1e-9
+        assert geometry.axis_angle(sub.h_pole, sub.pole) < 1e-9
     # type III: H (P41 of the first) is not determined
     res = analyze_multi_dof(mech, np.array(cases["III"][0]))
     assert res.submechanisms[0].h_pole is None
@@ -103,11 +103,11 @@ def test_five_bar_statements(seed):
 def test_five_bar_near_singular_is_none():
     rng = np.random.default_rng(42)
     mech = five_bar()
-    a1, a2, b1, b2 = sphere.normalize(rng.normal(size=(4, 3)))
+    a1, a2, b1, b2 = geometry.normalize(rng.normal(size=(4, 3)))
     base = on_circle(a1, b1, 2.0)
-    normal = sphere.normalize(np.cross(a1, b1))
+    normal = geometry.normalize(np.cross(a1, b1))
     for eps in (1e-6, -1e-6):
-        c = sphere.normalize(base + eps * normal)
+        c = geometry.normalize(base + eps * normal)
         axes = np.array([a1, a2, b1, c, b2])
         res = analyze_multi_dof(mech, axes)
         assert 1e-7 < res.singularity.measures["1a"] < 1e-5
@@ -118,7 +118,7 @@ def test_common_factor_of_the_5r_is_not_a_singularity():
     """Joint B2 on the axis of A1: P_1 = P_10 (12a), discarded by the paper; P_41 undetermined."""
     rng = np.random.default_rng(9)
     mech = five_bar()
-    a1, a2, b1, c = sphere.normalize(rng.normal(size=(4, 3)))
+    a1, a2, b1, c = geometry.normalize(rng.normal(size=(4, 3)))
     axes = np.array([a1, a2, b1, c, a1])
     res = analyze_multi_dof(mech, axes)
     assert truth(mech, axes) == "none" == res.singularity.type
@@ -128,7 +128,7 @@ def test_common_factor_of_the_5r_is_not_a_singularity():
     assert sub1.poles["P_oi"] is None
     assert "common factor" in sub1.singularity.note
     # links 1, 3, 4 turn as one about A1: rate about P_40 (positive shell) = +-input rate about A1
-    assert sub1.ratio == pytest.approx(float(sphere.positive_shell_sign(a1)), rel=1e-9)
+    assert sub1.ratio == pytest.approx(float(geometry.positive_shell_sign(a1)), rel=1e-9)
 
 
 # ---------------------------------------------------------------------- 3-RRR and 3-RRP
@@ -143,7 +143,7 @@ def gosselin_angeles(axes: np.ndarray) -> tuple[float, float]:
 
 
 def random_three_leg_pose(rng) -> np.ndarray:
-    return sphere.normalize(rng.normal(size=(9, 3)))
+    return geometry.normalize(rng.normal(size=(9, 3)))
 
 
 @pytest.mark.parametrize("kind", ["revolute", "slider"])
@@ -158,7 +158,7 @@ def test_three_leg_type_ii_is_det_a_zero(kind, seed):
 
     def at(t):
         out = axes.copy()
-        out[1] = sphere.rotation_matrix(turn, t) @ axes[1]
+        out[1] = geometry.rotation_matrix(turn, t) @ axes[1]
         return out
 
     ts = np.linspace(-np.pi, np.pi, 721)
@@ -175,7 +175,7 @@ def test_three_leg_type_ii_is_det_a_zero(kind, seed):
             assert set(res.singularity.conditions) == {"2", "3"}
             assert abs(gosselin_angeles(pose)[1]) > 1e-6
         poles = [s.pole for s in res.submechanisms]
-        assert max(sphere.axis_angle(poles[0], p) for p in poles[1:]) < 1e-8
+        assert max(geometry.axis_angle(poles[0], p) for p in poles[1:]) < 1e-8
     # generic poses between the roots are regular
     pose = at(0.5 * (roots[0] + (roots[1] if len(roots) > 1 else roots[0] + 0.2)))
     if abs(gosselin_angeles(pose)[0]) > 1e-3 and abs(gosselin_angeles(pose)[1]) > 1e-3:
@@ -198,11 +198,11 @@ def test_three_leg_type_i_is_det_b_zero(kind, leg):
     assert res.singularity.conditions == ["1a"]
     sub = res.submechanisms[leg]
     assert sub.result.singularity.conditions == ["8b"]
-    assert sphere.axis_angle(sub.h_pole, sphere.to_positive_shell(axes[3 * leg])) < 1e-9
+    assert geometry.axis_angle(sub.h_pole, geometry.to_positive_shell(axes[3 * leg])) < 1e-9
     # 1e-6 away: none
-    normal = sphere.normalize(np.cross(axes[3 * leg], axes[3 * leg + 1]))
+    normal = geometry.normalize(np.cross(axes[3 * leg], axes[3 * leg + 1]))
     near = axes.copy()
-    near[3 * leg + 2] = sphere.normalize(axes[3 * leg + 2] + 1e-6 * normal)
+    near[3 * leg + 2] = geometry.normalize(axes[3 * leg + 2] + 1e-6 * normal)
     near_res = analyze_multi_dof(mech, near)
     assert near_res.singularity.type == "none" == near_res.singularity.paper_type == truth(mech, near)
 
@@ -217,7 +217,7 @@ def test_three_leg_type_iii():
 
     def at(t):
         out = axes.copy()
-        out[4] = sphere.rotation_matrix(turn, t) @ axes[4]
+        out[4] = geometry.rotation_matrix(turn, t) @ axes[4]
         return out
 
     ts = np.linspace(-np.pi, np.pi, 721)
@@ -251,7 +251,7 @@ def test_analyze_json_of_singular_pose_files(tmp_path, capsys):
     """Singular and generic poses written as files: analyze --json reports them, with submechanisms."""
     rng = np.random.default_rng(1)
     mech = five_bar()
-    a1, a2, b1, b2, c = sphere.normalize(rng.normal(size=(5, 3)))
+    a1, a2, b1, b2, c = geometry.normalize(rng.normal(size=(5, 3)))
     for kind, axes in (("none", [a1, a2, b1, c, b2]), ("I", [a1, a2, b1, on_circle(a1, b1, 1.7), b2]),
                        ("II", [a1, a2, b1, on_circle(b2, b1, 1.1), b2])):
         path = tmp_path / f"five-{kind}.json"
@@ -284,7 +284,7 @@ def test_point_output_gets_the_rank_truth_and_a_statement(tmp_path, capsys):
     data = five_bar().as_dict()
     data["output"]["point"] = "C"
     mech = Mechanism.from_dict(data)
-    a1, a2, b1, b2, c = sphere.normalize(rng.normal(size=(5, 3)))
+    a1, a2, b1, b2, c = geometry.normalize(rng.normal(size=(5, 3)))
     for kind, axes in (("none", [a1, a2, b1, c, b2]), ("I", [a1, a2, b1, on_circle(a1, b1, 1.7), b2]),
                        ("II", [a1, a2, b1, on_circle(b2, b1, 1.1), b2])):
         axes = np.array(axes)
@@ -298,7 +298,7 @@ def test_point_output_gets_the_rank_truth_and_a_statement(tmp_path, capsys):
         assert "cannot be applied" in sing["note"]
         # independent truth: null spaces with the point's velocity as the output
         m = loop_equations(mech, axes)
-        vel = -sphere.skew(axes[3]) @ relative_velocity_map(mech, "4", "0", axes)
+        vel = -geometry.skew(axes[3]) @ relative_velocity_map(mech, "4", "0", axes)
         e = selector(mech, ["A1", "A2"])
         ii = null_space(np.vstack([m, e]), rcond=1e-10)
         i = null_space(np.vstack([m, vel]), rcond=1e-10)
@@ -332,7 +332,7 @@ LEGS = {
 def _leg_stretch(mech, axes, joints):
     """Signed type-I factor of a leg: det[u, v, w] of its three joints."""
     u, v, w = (axes[mech.joint_index[j]] for j in joints)
-    return float(sphere.triple_product(u, v, w))
+    return float(geometry.triple_product(u, v, w))
 
 
 def _find_leg_singularity(mech, name):
@@ -389,7 +389,7 @@ def test_builtin_generic_and_type_i_reached_with_input(name, capsys):
     assert "8b" in sub["conditions"]
     # H_i = P_i0: the pole of the output relative to input link i is on the input axis
     pose = np.array([data["pose"][j.name] for j in mech.joints])
-    assert sphere.axis_angle(np.array(sub["H"]), sphere.to_positive_shell(pose[mech.joint_index[leg]])) < 1e-9
+    assert geometry.axis_angle(np.array(sub["H"]), geometry.to_positive_shell(pose[mech.joint_index[leg]])) < 1e-9
     assert truth(mech, pose) == "I"
 
 
@@ -413,4 +413,4 @@ def test_builtin_type_ii_at_the_located_dead_centre(name, tmp_path, capsys):
     assert data["singularity"]["type"] == "II" == truth(mech, dead.axes)
     assert set(data["singularity"]["conditions"]) == {"2", "3"}
     poles = [np.array(s["pole"]) for s in data["submechanisms"]]
-    assert max(sphere.axis_angle(poles[0], p) for p in poles[1:]) < 1e-8
+    assert max(geometry.axis_angle(poles[0], p) for p in poles[1:]) < 1e-8

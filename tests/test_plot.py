@@ -17,7 +17,7 @@ xr = pytest.importorskip("xarray")
 
 import matplotlib.image as mpimg
 
-from spherikin import sphere
+from spherikin import geometry
 from spherikin.analysis import analyze_pose
 from spherikin.cli import main
 from spherikin.errors import InputError
@@ -85,7 +85,7 @@ def test_bad_arguments_exit_2(tmp_path, capsys):
 def test_arc_points_lie_on_the_great_circle():
     rng = np.random.default_rng(3)
     for _ in range(50):
-        p, q = sphere.normalize(rng.normal(size=(2, 3)))
+        p, q = geometry.normalize(rng.normal(size=(2, 3)))
         pts = arc_points(p, q, 33)
         np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 1.0, atol=1e-12)
         np.testing.assert_allclose(pts[0], p, atol=1e-12)
@@ -100,7 +100,7 @@ def test_arc_points_lie_on_the_great_circle():
 def test_circle_points_radius():
     rng = np.random.default_rng(4)
     for _ in range(20):
-        axis = sphere.normalize(rng.normal(size=3))
+        axis = geometry.normalize(rng.normal(size=3))
         radius = rng.uniform(0.1, 3.0)
         pts = circle_points(axis, radius, 50)
         np.testing.assert_allclose(np.arccos(np.clip(pts @ axis, -1, 1)), radius, atol=1e-12)
@@ -143,7 +143,7 @@ def test_slider_block_point_follows_its_link():
     else:
         mech = load_mechanism(sliders[0])
     rng = np.random.default_rng(9)
-    rot = sphere.rotation_matrix(sphere.normalize(rng.normal(size=3)), 0.7)
+    rot = geometry.rotation_matrix(geometry.normalize(rng.normal(size=3)), 0.7)
     axes = mech.axes @ rot.T
     scene = build_scene(mech, axes)
     for joint, mark in zip(mech.joints, scene.joints):
@@ -186,7 +186,7 @@ def test_plane_view_draws_the_projected_poles():
     drawn = [tuple(np.round(np.asarray(line.get_xydata())[0], 9)) for line in ax.lines
              if line.get_marker() == "o" and len(line.get_xydata()) == 1]
     for pole in analyze_pose(mech).poles.poles:
-        yz, inf = sphere.to_reference_plane(pole.point)
+        yz, inf = geometry.to_reference_plane(pole.point)
         if not inf and np.linalg.norm(yz) < 3:
             assert tuple(np.round(yz, 9)) in drawn
 
@@ -377,8 +377,8 @@ def test_plotting_libraries_are_imported_only_by_the_figures():
 def test_submechanism_figure_shows_its_poles(tmp_path):
     """`plot --submechanism A1` of the 5R draws the four-bar of Fig. 11(a): its poles are those of
     the velocity analysis with A2 locked (P40 on joint D, H = P41 a determined secondary pole)."""
+    from spherikin.kinematics.poles import instant_poles
     from spherikin.plot import _scene
-    from spherikin.poles import instant_poles
 
     mech = load_mechanism("5r")
     out = tmp_path / "sub.png"
@@ -390,7 +390,7 @@ def test_submechanism_figure_shows_its_poles(tmp_path):
     p40 = drawn[frozenset({"output", "ground"})]
     assert p40.determined
     assert np.allclose(p40.point, expected.point("output", "ground"), atol=1e-12)
-    assert sphere.axis_angle(p40.point, mech.axes[mech.joint_index["D"]]) < 1e-12
+    assert geometry.axis_angle(p40.point, mech.axes[mech.joint_index["D"]]) < 1e-12
     assert drawn[frozenset({"output", "crank_1"})].determined
     assert "A2 locked" in scene.title
     assert main(["plot", "four-bar", "--submechanism", "A", "--out", str(out)]) == 2

@@ -1,4 +1,4 @@
-"""Instant poles (spherikin.poles) against Kennedy's theorem and an independent velocity analysis.
+"""Instant poles (spherikin.kinematics.poles) against Kennedy's theorem and an independent velocity analysis.
 
 The truth used here is :func:`randmech.reference_velocities`: the joint equations
 ``omega[links[1]] - omega[links[0]] = thetadot_j u_j`` solved for every link velocity at
@@ -24,9 +24,9 @@ from randmech import (
     random_unit_vectors,
     reference_velocities,
 )
-from spherikin import sphere
+from spherikin import geometry
+from spherikin.kinematics.poles import instant_poles, kennedy_poles, mechanism_kennedy_plan
 from spherikin.model import Mechanism
-from spherikin.poles import instant_poles, kennedy_poles, mechanism_kennedy_plan
 
 ONE_DOF = ("four-bar", "watt", "stephenson")
 SEED = 2011
@@ -50,7 +50,7 @@ def _check_kennedy_triples(mech: Mechanism, poles) -> int:  # type: ignore[no-un
         pts = [poles.point(a, b), poles.point(b, c), poles.point(c, a)]
         if any(p is None for p in pts):
             continue
-        det = float(sphere.triple_product(*pts))
+        det = float(geometry.triple_product(*pts))
         assert abs(det) < TOL, f"Kennedy fails for {a}, {b}, {c}: det = {det:.3g}"
         checked += 1
     return checked
@@ -72,7 +72,7 @@ def _check_against_reference(mech: Mechanism, locked: tuple[str, ...] = ()) -> d
             continue
         assert pole.determined, f"{pole.links}: the motion fixes the pole but it is reported undetermined"
         assert pole.point is not None
-        angle = float(sphere.axis_angle(pole.point, direction))
+        angle = float(geometry.axis_angle(pole.point, direction))
         assert angle < TOL, f"{pole.links} ({pole.source}): {angle:.3g} rad from omega_a - omega_b"
         counts["compared"] += 1
         if pole.discrepancy is not None:
@@ -95,7 +95,7 @@ def _check_form(mech: Mechanism, poles) -> None:  # type: ignore[no-untyped-def]
             continue
         assert p.point.shape == (3,)
         assert abs(np.linalg.norm(p.point) - 1.0) < 1e-12
-        assert sphere.on_positive_shell(p.point), f"{p.links}: {p.point} is not on the positive shell"
+        assert geometry.on_positive_shell(p.point), f"{p.links}: {p.point} is not on the positive shell"
         assert np.all(np.isfinite(p.point))
 
 
@@ -151,7 +151,7 @@ def _check_consistent_at_any_pose(mech: Mechanism, locked: tuple[str, ...] = ())
             assert not pole.determined, f"{pole.links}: the relative axis is free but reported determined"
         elif rank == 1 and pole.point is not None:
             direction = np.linalg.svd(w)[0][:, 0]
-            angle = float(sphere.axis_angle(pole.point, direction))
+            angle = float(geometry.axis_angle(pole.point, direction))
             assert angle < 1e-7, f"{pole.links} ({pole.source}): {angle:.3g} rad from the relative axis"
 
 
@@ -183,8 +183,8 @@ def test_primary_poles_are_the_joint_axes(kind: str) -> None:
             pole = poles.get(*joint.links)
             assert pole.primary and pole.determined and pole.source == "joint"
             assert pole.point is not None
-            np.testing.assert_allclose(pole.point, sphere.to_positive_shell(np.array(joint.axis)), atol=1e-15)
-            assert float(sphere.axis_angle(pole.point, joint.axis)) < 1e-15
+            np.testing.assert_allclose(pole.point, geometry.to_positive_shell(np.array(joint.axis)), atol=1e-15)
+            assert float(geometry.axis_angle(pole.point, joint.axis)) < 1e-15
 
 
 def test_get_either_order_and_unknown_pair() -> None:
@@ -229,7 +229,7 @@ def test_poles_do_not_depend_on_frame_file_order_or_joint_types(kind: str, data:
         assert twin.primary == pole.primary and twin.determined == pole.determined
         if pole.point is not None:
             assert twin.point is not None
-            assert float(sphere.axis_angle(pole.point, twin.point)) < TOL
+            assert float(geometry.axis_angle(pole.point, twin.point)) < TOL
 
 
 # ---------------------------------------------------------------------- batched Kennedy construction
@@ -340,10 +340,10 @@ def test_five_bar_locked_poles_of_the_paper() -> None:
     poles = instant_poles(mech, locked=("A2",))
     axis = dict(zip([j.name for j in mech.joints], mech.axes, strict=True))
     p40 = poles.point("distal2", "base")
-    np.testing.assert_allclose(p40, sphere.to_positive_shell(axis["B2"]), atol=1e-15)
-    h, kind = sphere.great_circle_intersection(axis["C"], axis["B1"], axis["B2"], axis["A1"])
-    assert kind[()] is sphere.IntersectionKind.POINT
-    assert float(sphere.axis_angle(poles.point("distal2", "arm1"), h)) < TOL
+    np.testing.assert_allclose(p40, geometry.to_positive_shell(axis["B2"]), atol=1e-15)
+    h, kind = geometry.great_circle_intersection(axis["C"], axis["B1"], axis["B2"], axis["A1"])
+    assert kind[()] is geometry.IntersectionKind.POINT
+    assert float(geometry.axis_angle(poles.point("distal2", "arm1"), h)) < TOL
     assert poles.get("arm2", "base").source == "locked"
 
 

@@ -6,7 +6,7 @@ Independent truths used here:
   which give both assembly modes of the four-bar, slider-crank and 5R at any input;
 - the closed-form dead centres of a spherical four-bar (two links in line: the arc
   between their outer joints is the sum or difference of their arcs), solved here;
-- the velocity analysis of :mod:`spherikin.velocity` against finite differences;
+- the velocity analysis of :mod:`spherikin.kinematics.velocity` against finite differences;
 - the Agile Eye's 8 real direct-kinematics solutions, each checked against the leg
   conditions written out here;
 - the numeric multi-start search against the closed forms, and the continuation
@@ -25,6 +25,7 @@ from scipy.optimize import brentq
 import randmech
 from spherikin import families
 from spherikin.errors import AssemblyError, InputError
+from spherikin.kinematics.velocity import velocity_analysis
 from spherikin.model import Mechanism
 from spherikin.position import (
     UnreachableInputError,
@@ -39,7 +40,6 @@ from spherikin.position import (
     trace_path,
 )
 from spherikin.spec import builtin_names, load_mechanism
-from spherikin.velocity import velocity_analysis
 
 deg = math.radians
 
@@ -532,7 +532,7 @@ def test_no_motion_returns_the_file_pose_and_modes_include_it() -> None:
 def test_docstring_examples_run() -> None:
     import doctest
 
-    import spherikin.position
+    import spherikin.position.core
 
-    result = doctest.testmod(spherikin.position, optionflags=doctest.NORMALIZE_WHITESPACE)
+    result = doctest.testmod(spherikin.position.core, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 10 and result.failed == 0

@@ -17,11 +17,11 @@ from scipy.linalg import null_space
 from scipy.optimize import brentq
 
 from randmech import null_space_type
-from spherikin import sphere
+from spherikin import geometry
+from spherikin.kinematics.singularity import analyze_single_dof
+from spherikin.kinematics.velocity import loop_equations, relative_velocity_map
 from spherikin.position import solve_inputs
-from spherikin.singularity import analyze_single_dof
 from spherikin.spec import load_mechanism
-from spherikin.velocity import loop_equations, relative_velocity_map
 
 MECH = load_mechanism("shaper")
 J = MECH.joint_index
@@ -53,9 +53,9 @@ def truth(axes: np.ndarray) -> str:
 def guide_on_link_4_circle(axes: np.ndarray) -> np.ndarray:
     """Special dimensions: the ram guide's pole on the great circle through E and F."""
     out = axes.copy()
-    n = sphere.normalize(np.cross(axes[J["E"]], axes[J["F"]]))
+    n = geometry.normalize(np.cross(axes[J["E"]], axes[J["F"]]))
     g = axes[J["guide"]]
-    out[J["guide"]] = sphere.normalize(g - (g @ n) * n)
+    out[J["guide"]] = geometry.normalize(g - (g @ n) * n)
     return out
 
 
@@ -71,7 +71,7 @@ def test_type_i_at_the_dead_centres_of_the_ram(dead_centres):
         res = analyze_single_dof(MECH, axes)
         assert res.singularity.type == "I" == truth(axes) == res.singularity.paper_type
         assert res.singularity.conditions == ["8b"]  # P51 = P10 (8a, 9a cannot hold here)
-        assert sphere.axis_angle(res.poles["P_oi"], res.poles["P_if"]) < 1e-9
+        assert geometry.axis_angle(res.poles["P_oi"], res.poles["P_if"]) < 1e-9
         assert res.ratio == 0.0
         # the ram stands still while the crank turns (velocity analysis)
         x = null_space(loop_equations(MECH, axes))[:, 0]
@@ -92,7 +92,7 @@ def test_type_ii_link_4_perpendicular_to_the_guide():
     res = analyze_single_dof(MECH, axes)
     assert res.singularity.type == "II" == truth(axes) == res.singularity.paper_type
     assert res.singularity.conditions == ["9b"]  # P51 = P50
-    assert sphere.axis_angle(res.poles["P_oi"], res.poles["P_of"]) < 1e-9
+    assert geometry.axis_angle(res.poles["P_oi"], res.poles["P_of"]) < 1e-9
     assert res.ratio is None
 
 
@@ -101,7 +101,7 @@ def test_type_iii_p51_not_determined(dead_centres):
     res = analyze_single_dof(MECH, axes)
     assert res.singularity.type == "III" == truth(axes) == res.singularity.paper_type
     assert res.poles["P_oi"] is None  # P51
-    from spherikin.poles import instant_poles
+    from spherikin.kinematics.poles import instant_poles
 
     poles = instant_poles(MECH, axes)
     assert not poles.get("rod", "crank").determined  # P41

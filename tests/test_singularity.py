@@ -18,11 +18,11 @@ from scipy.linalg import null_space
 from scipy.optimize import brentq
 
 from randmech import null_space_type
-from spherikin import sphere
+from spherikin import geometry
+from spherikin.kinematics.singularity import analyze_single_dof, single_dof_kernel
+from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
-from spherikin.singularity import analyze_single_dof, single_dof_kernel
 from spherikin.spec import builtin_names, load_mechanism
-from spherikin.velocity import loop_equations, relative_velocity_map, selector
 
 # ---------------------------------------------------------------------- test mechanisms
 
@@ -70,7 +70,7 @@ CASES = [
 
 
 def random_axes(rng: np.random.Generator, n: int, batch: tuple[int, ...] = ()) -> np.ndarray:
-    return sphere.normalize(rng.normal(size=(*batch, n, 3)))
+    return geometry.normalize(rng.normal(size=(*batch, n, 3)))
 
 
 def velocity_truth(mech: Mechanism, axes: np.ndarray, input_joint: str, locked=()) -> tuple[float, np.ndarray, float]:
@@ -190,7 +190,7 @@ def det_type_i(mech: Mechanism, axes: np.ndarray, locked=(), direction=None) -> 
 def family(axes: np.ndarray, joint: int, turn_axis: np.ndarray):
     def at(t: float) -> np.ndarray:
         out = axes.copy()
-        out[joint] = sphere.rotation_matrix(turn_axis, t) @ axes[joint]
+        out[joint] = geometry.rotation_matrix(turn_axis, t) @ axes[joint]
         return out
 
     return at
@@ -212,7 +212,7 @@ def constructed(mech: Mechanism, inp: str, locked, kind: str, rng, tries: int = 
     for _ in range(tries):
         axes = mech.axes + 0.0
         joint = int(rng.choice(movable))
-        at = family(axes, joint, sphere.normalize(rng.normal(size=3)))
+        at = family(axes, joint, geometry.normalize(rng.normal(size=3)))
         base = analyze_single_dof(mech, axes, inp, locked)
         if kind == "II":
 
@@ -289,7 +289,7 @@ def test_constructed_singular_poses_of_builtins(name, inp, locked, kind):
 
 
 def _on_circle(p, q, angle):
-    n = sphere.normalize(np.cross(p, q))
+    n = geometry.normalize(np.cross(p, q))
     return np.cos(angle) * p + np.sin(angle) * np.cross(n, p)
 
 
@@ -299,7 +299,7 @@ def test_four_bar_types_by_geometry(seed):
     on one great circle. Conditions 8b, 9b, both; rank truth the same."""
     rng = np.random.default_rng(seed)
     mech = _mech(*FOUR_BAR, ("3", "0"))
-    a, b, d = sphere.normalize(rng.normal(size=(3, 3)))
+    a, b, d = geometry.normalize(rng.normal(size=(3, 3)))
     type_i = np.array([a, b, _on_circle(a, b, rng.uniform(0.3, 2.8)), d])
     type_ii = np.array([a, b, _on_circle(d, b, rng.uniform(0.3, 2.8)), d])
     type_iii = np.array([a, _on_circle(a, d, 0.7), _on_circle(a, d, 2.1), d])
@@ -312,9 +312,9 @@ def test_four_bar_types_by_geometry(seed):
     assert res_i.ratio == 0.0
     assert analyze_single_dof(mech, type_ii).ratio is None
     # (8b) is P_31 = P_10 at type I, (9b) P_31 = P_30 at type II
-    assert sphere.axis_angle(res_i.poles["P_oi"], res_i.poles["P_if"]) < 1e-9
+    assert geometry.axis_angle(res_i.poles["P_oi"], res_i.poles["P_if"]) < 1e-9
     res_ii = analyze_single_dof(mech, type_ii)
-    assert sphere.axis_angle(res_ii.poles["P_oi"], res_ii.poles["P_of"]) < 1e-9
+    assert geometry.axis_angle(res_ii.poles["P_oi"], res_ii.poles["P_of"]) < 1e-9
     # type III: P_31 is not determined
     assert analyze_single_dof(mech, type_iii).poles["P_oi"] is None
 
@@ -324,14 +324,14 @@ def test_common_factor_is_discarded_and_explained():
     conditions 8a = 9a are shown and the note says why."""
     rng = np.random.default_rng(5)
     mech = _mech(*FOUR_BAR, ("3", "0"))
-    a, b, c = sphere.normalize(rng.normal(size=(3, 3)))
+    a, b, c = geometry.normalize(rng.normal(size=(3, 3)))
     axes = np.array([a, b, c, a])  # rocker pivot on the crank pivot: P_30 = P_10
     res = analyze_single_dof(mech, axes)
     assert truth_type(mech, axes, "J0") == "none" == res.singularity.type
     assert "8a" in res.singularity.conditions and "9a" in res.singularity.conditions
     assert res.singularity.note
     _, omega, thetadot = velocity_truth(mech, axes, "J0")
-    assert res.ratio == pytest.approx(float(omega @ sphere.to_positive_shell(a)) / thetadot, rel=1e-9)
+    assert res.ratio == pytest.approx(float(omega @ geometry.to_positive_shell(a)) / thetadot, rel=1e-9)
 
 
 def test_ratio_defined_across_idle_motions():
@@ -340,13 +340,13 @@ def test_ratio_defined_across_idle_motions():
     one of every null-space motion."""
     rng = np.random.default_rng(21)
     mech = _mech(*FOUR_BAR, ("3", "0"))
-    a, b = sphere.normalize(rng.normal(size=(2, 3)))
+    a, b = geometry.normalize(rng.normal(size=(2, 3)))
     axes = np.array([a, b, b, a])
     res = analyze_single_dof(mech, axes)
     ns = null_space(loop_equations(mech, axes))
     assert ns.shape[1] == 2
     om = relative_velocity_map(mech, "3", "0", axes) @ ns
-    p_ok = sphere.to_positive_shell(a)
+    p_ok = geometry.to_positive_shell(a)
     ratios = (p_ok @ om) / ns[mech.joint_index["J0"]]
     assert np.ptp(ratios) < 1e-12
     assert res.singularity.type == "none" == truth_type(mech, axes, "J0")
@@ -361,8 +361,8 @@ def _onto_circle(axes: np.ndarray, mech: Mechanism, moved: str, through: tuple[s
     """Put joint `moved` on the great circle through joints `through` (the links aligned)."""
     j = mech.joint_index
     out = axes.copy()
-    n = sphere.normalize(np.cross(axes[j[through[0]]], axes[j[through[1]]]))
-    out[j[moved]] = sphere.normalize(axes[j[moved]] - (axes[j[moved]] @ n) * n)
+    n = geometry.normalize(np.cross(axes[j[through[0]]], axes[j[through[1]]]))
+    out[j[moved]] = geometry.normalize(axes[j[moved]] - (axes[j[moved]] @ n) * n)
     return out
 
 

@@ -10,21 +10,22 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
 import xarray as xr
 
 from randmech import random_five_bar, random_four_bar, random_stephenson, random_watt
-from spherikin import fastpath
 from spherikin import sweep as sw
+from spherikin.backends import compiled
 from spherikin.cli import main
 from spherikin.families import five_r, four_bar
+from spherikin.geometry import rotation_matrix
+from spherikin.kinematics.singularity import analyze_multi_dof, analyze_single_dof
 from spherikin.model import Mechanism
 from spherikin.position import closed_form_modes
-from spherikin.singularity import analyze_multi_dof, analyze_single_dof
 from spherikin.spec import builtin_names, load_mechanism
-from spherikin.sphere import rotation_matrix
 
 DEG = math.pi / 180
 
@@ -121,7 +122,7 @@ def _kernel_free_truth(mech: Mechanism, axes: np.ndarray) -> dict[str, np.ndarra
 
 
 # ---------------------------------------------------------------------- batched = looped
-ENGINES = ["numpy", "compiled"] if fastpath.HAVE_NUMBA else ["numpy"]
+ENGINES = ["numpy", "compiled"] if compiled.HAVE_NUMBA else ["numpy"]
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -156,7 +157,7 @@ def test_batched_analysis_of_builtins_equals_looped(engine):
                                        err_msg=f"{name} {key}")
 
 
-@pytest.mark.skipif(not fastpath.HAVE_NUMBA, reason="numba not installed")
+@pytest.mark.skipif(not compiled.HAVE_NUMBA, reason="numba not installed")
 def test_compiled_kernel_equals_numpy_at_singular_poses_and_signed_data():
     """Poses at and near singularities (where the compiled kernel hands over to NumPy)
     and the signed-measure data W, det([C; E])."""
@@ -173,15 +174,15 @@ def test_compiled_kernel_equals_numpy_at_singular_poses_and_signed_data():
     assert set(a["type"][:2].tolist()) == {1}
 
 
-@pytest.mark.skipif(not fastpath.HAVE_NUMBA, reason="numba not installed")
+@pytest.mark.skipif(not compiled.HAVE_NUMBA, reason="numba not installed")
 @pytest.mark.parametrize("name", ["four-bar", "slider-crank", "shaper", "watt", "stephenson", "5r"])
 def test_compiled_closed_form_equals_position_closed_form(name):
     mech = load_mechanism(name)
     rng = np.random.default_rng(63)
     values = rng.uniform(-np.pi, np.pi, size=(200, len(mech.inputs)))
     modes = closed_form_modes(mech, {n: values[:, i] for i, n in enumerate(mech.inputs)})
-    for k in range(len(fastpath.mode_signs(mech))):
-        axes, disc = fastpath.closed_form_poses(mech, values, k)
+    for k in range(len(compiled.mode_signs(mech))):
+        axes, disc = compiled.closed_form_poses(mech, values, k)
         ref = modes.axes[:, k]
         ok = np.isfinite(ref).all(axis=(-1, -2))
         assert np.array_equal(np.isfinite(axes).all(axis=(-1, -2)), ok)
@@ -359,12 +360,12 @@ def test_cli_ctrl_c_keeps_a_valid_file_and_resume_completes_it(tmp_path, monkeyp
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(sw, "compute_chunk", flaky)
+    monkeypatch.setattr(sys.modules[sw.run.__module__], "compute_chunk", flaky)
     assert main([*args, "--out", str(out)]) == 130
     assert "--resume" in capsys.readouterr().err
     with xr.open_dataset(out) as ds:
         assert int(ds["computed"].values.sum()) == 80
-    monkeypatch.setattr(sw, "compute_chunk", real)
+    monkeypatch.setattr(sys.modules[sw.run.__module__], "compute_chunk", real)
     assert main([*args, "--out", str(out), "--resume"]) == 0
     with xr.open_dataset(out) as a, xr.open_dataset(ref) as b:
         _same(a.load(), b.load())

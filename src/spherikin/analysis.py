@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from .kinematics.poles import InstantPoles, instant_poles
+from .kinematics.velocity import RANK_TOL, velocity_analysis
 from .model import Mechanism
-from .poles import InstantPoles, instant_poles
-from .velocity import RANK_TOL, velocity_analysis
 
 
 @dataclass(frozen=True)
@@ -75,13 +75,13 @@ def analyze_pose(mech: Mechanism, axes: np.ndarray | None = None, tol: float = 1
         raise InputError(f"tol: expected a positive number, got {tol}")
     if axes is not None:
         mech = mech.with_axes(axes)
-    from .singularity import analyze_multi_dof, analyze_single_dof, submechanism_dict
+    from .kinematics.singularity import analyze_multi_dof, analyze_single_dof, submechanism_dict
 
     va = velocity_analysis(mech, tol=RANK_TOL)
     poles = instant_poles(mech)
     extra: dict[str, Any] = {}
     if mech.output.point is not None:
-        from .singularity import point_output_singularity
+        from .kinematics.singularity import point_output_singularity
 
         extra["ratio"] = None
         extra["singularity"] = point_output_singularity(mech, tol=tol).as_dict()

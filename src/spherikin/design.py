@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError, SpherikinError
+from .kinematics.singularity import TOL
 from .model import Mechanism
-from .singularity import TOL
 from .sweep import Axis, Poser, ResumeError, locate_1d, open_dataset, write_dataset
 
 FloatArray = NDArray[np.float64]

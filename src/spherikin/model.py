@@ -196,7 +196,7 @@ class Mechanism:
         """
         if joint.at is None:
             return joint
-        from .sphere import fit_rotation
+        from .geometry import fit_rotation
 
         block = joint.links[1]
         idx = [k for k, j in enumerate(self.joints) if block in j.links]

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import sphere
+from .. import geometry
 from ._mpl import badge, legend, new_figure
 from .labels import Label, offset_label, place, point_boxes
 from .scene import Scene, circle_points, joint_labels, pole_labels
@@ -27,7 +27,7 @@ LONG = 1e4
 
 
 def _project(p: np.ndarray) -> tuple[np.ndarray, bool]:
-    yz, inf = sphere.to_reference_plane(np.asarray(p, dtype=float))
+    yz, inf = geometry.to_reference_plane(np.asarray(p, dtype=float))
     return np.asarray(yz), bool(inf)
 
 
@@ -96,10 +96,10 @@ def _line(ax, normal: np.ndarray, **kw) -> None:  # type: ignore[no-untyped-def]
 
 def _curve(ax, pts: np.ndarray, **kw) -> None:  # type: ignore[no-untyped-def]
     """A curve on the sphere, projected; broken where it crosses the IGC."""
-    shell = sphere.to_positive_shell(pts)
+    shell = geometry.to_positive_shell(pts)
     flips = np.sign(pts[:, 0]) != np.sign(np.roll(pts[:, 0], 1))
     flips[0] = False
-    yz, inf = sphere.to_reference_plane(shell)
+    yz, inf = geometry.to_reference_plane(shell)
     yz = np.where(inf[:, None], np.nan, yz)
     yz[flips] = np.nan
     ax.plot(yz[:, 0], yz[:, 1], **kw)

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import sphere
+from .. import geometry
 from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
@@ -226,7 +226,7 @@ def arc_points(p: FloatArray, q: FloatArray, n: int = 48) -> FloatArray:
         Unit points; a straight interpolation, normalised, where p and q are antipodal
         (the arc is not determined there).
     """
-    omega = float(sphere.arc_length(p, q))
+    omega = float(geometry.arc_length(p, q))
     t = np.linspace(0.0, 1.0, n)[:, None]
     if omega < 1e-12:
         return np.repeat(p[None, :], n, axis=0)
@@ -292,7 +292,7 @@ def link_rotations(before: FloatArray, after: FloatArray, members: list[list[int
     """
     out = np.empty((len(members), 3, 3))
     for k, idx in enumerate(members):
-        out[k] = sphere.fit_rotation(before[idx], after[idx])
+        out[k] = geometry.fit_rotation(before[idx], after[idx])
     return out
 
 
@@ -363,7 +363,7 @@ def build_scene(
                 if np.linalg.norm(at) < 1e-9:
                     at = np.cross(axis, [0.3, 0.5, 0.8])
             at = at / np.linalg.norm(at)
-            guides.append(Guide(j.name, axis, at, float(sphere.arc_length(axis, at)), numbers))
+            guides.append(Guide(j.name, axis, at, float(geometry.arc_length(axis, at)), numbers))
             point = at
         else:
             point = axis
@@ -391,7 +391,7 @@ def build_scene(
         pts = np.array([jm.point for jm in joints])
         mean = pts.mean(axis=0)
         if np.linalg.norm(mean) < 0.2:
-            mean = sphere.to_positive_shell(pts).mean(axis=0)
+            mean = geometry.to_positive_shell(pts).mean(axis=0)
         if np.linalg.norm(mean) < 0.2:
             mean = np.array([1.0, 0.6, 0.4])
         view = mean
@@ -472,7 +472,7 @@ def joint_labels(joints: tuple[JointMark, ...] | list[JointMark], within: float 
     groups: list[tuple[FloatArray, list[str]]] = []
     for jm in joints:
         for point, names in groups:
-            if float(sphere.arc_length(point, jm.point)) < within:
+            if float(geometry.arc_length(point, jm.point)) < within:
                 names.append(jm.name)
                 break
         else:
@@ -496,7 +496,7 @@ def pole_labels(poles: tuple[PoleMark, ...] | list[PoleMark], within: float = np
         if pm.point is None or not pm.determined:
             continue
         for point, names in groups:
-            if float(sphere.axis_angle(point, pm.point)) < within:
+            if float(geometry.axis_angle(point, pm.point)) < within:
                 names.append(pm.label)
                 break
         else:

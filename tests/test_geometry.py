@@ -1,4 +1,4 @@
-"""Unit and property tests of the sphere geometry (spherikin.sphere)."""
+"""Unit and property tests of the sphere geometry (spherikin.geometry)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from randmech import random_unit_vectors, unit_vectors
-from spherikin import sphere
+from spherikin import geometry
 from spherikin.errors import GeometryError, SpherikinError
-from spherikin.sphere import IntersectionKind
+from spherikin.geometry import IntersectionKind
 
 RNG_SEED = 20110101
 
@@ -32,7 +32,7 @@ def _point_at(p: np.ndarray, t: float) -> np.ndarray:
 
 # ---------------------------------------------------------------------- docstrings
 def test_docstring_examples_run() -> None:
-    result = doctest.testmod(sphere, extraglobs={"np": np})
+    result = doctest.testmod(geometry, extraglobs={"np": np})
     assert result.attempted >= 4
     assert result.failed == 0
 
@@ -40,7 +40,7 @@ def test_docstring_examples_run() -> None:
 # ---------------------------------------------------------------------- norm, normalize
 def test_norm_batched_shape_and_values() -> None:
     v = np.arange(2 * 4 * 3, dtype=float).reshape(2, 4, 3)
-    n = sphere.norm(v)
+    n = geometry.norm(v)
     assert n.shape == (2, 4)
     np.testing.assert_allclose(n, np.sqrt((v**2).sum(-1)), rtol=1e-15)
 
@@ -48,7 +48,7 @@ def test_norm_batched_shape_and_values() -> None:
 def test_normalize_gives_unit_vectors_in_same_direction() -> None:
     rng = np.random.default_rng(RNG_SEED)
     v = rng.normal(size=(3, 5, 3)) * rng.uniform(1e-6, 1e6, size=(3, 5, 1))
-    u = sphere.normalize(v)
+    u = geometry.normalize(v)
     assert u.shape == v.shape
     np.testing.assert_allclose(np.linalg.norm(u, axis=-1), 1.0, atol=1e-15)
     np.testing.assert_allclose(np.cross(u, v), 0.0, atol=1e-9 * np.abs(v).max())
@@ -56,16 +56,16 @@ def test_normalize_gives_unit_vectors_in_same_direction() -> None:
 
 
 def test_normalize_example() -> None:
-    np.testing.assert_array_equal(sphere.normalize([0.0, 3.0, 4.0]), [0.0, 0.6, 0.8])
+    np.testing.assert_array_equal(geometry.normalize([0.0, 3.0, 4.0]), [0.0, 0.6, 0.8])
 
 
 @pytest.mark.parametrize("big", [1e160, 1e300, 1e307])
 def test_normalize_huge_components_do_not_overflow(big: float) -> None:
-    np.testing.assert_allclose(sphere.normalize([big, big, 0.0]), [2**-0.5, 2**-0.5, 0.0], rtol=1e-15)
+    np.testing.assert_allclose(geometry.normalize([big, big, 0.0]), [2**-0.5, 2**-0.5, 0.0], rtol=1e-15)
 
 
 def test_normalize_tiny_components_with_zero_atol() -> None:
-    np.testing.assert_allclose(sphere.normalize([1e-300, 0.0, 1e-300], atol=0.0), [2**-0.5, 0.0, 2**-0.5])
+    np.testing.assert_allclose(geometry.normalize([1e-300, 0.0, 1e-300], atol=0.0), [2**-0.5, 0.0, 2**-0.5])
 
 
 @pytest.mark.parametrize(
@@ -85,17 +85,17 @@ def test_normalize_tiny_components_with_zero_atol() -> None:
 )
 def test_normalize_errors(bad: object, match: str) -> None:
     with pytest.raises(GeometryError, match=match):
-        sphere.normalize(bad)  # type: ignore[arg-type]
+        geometry.normalize(bad)  # type: ignore[arg-type]
 
 
 def test_geometry_error_is_a_value_error_and_a_spherikin_error() -> None:
     with pytest.raises(ValueError, match="non-zero"):
-        sphere.normalize([0.0, 0.0, 0.0])
+        geometry.normalize([0.0, 0.0, 0.0])
     assert issubclass(GeometryError, SpherikinError)
 
 
 def test_normalize_or_nan_flags_instead_of_raising() -> None:
-    out = sphere.normalize_or_nan([[0.0, 0.0, 0.0], [0.0, 2.0, 0.0], [np.nan, 0.0, 0.0], [1e-13, 0.0, 0.0]])
+    out = geometry.normalize_or_nan([[0.0, 0.0, 0.0], [0.0, 2.0, 0.0], [np.nan, 0.0, 0.0], [1e-13, 0.0, 0.0]])
     assert out.shape == (4, 3)
     assert np.all(np.isnan(out[0])) and np.all(np.isnan(out[2])) and np.all(np.isnan(out[3]))
     np.testing.assert_array_equal(out[1], [0.0, 1.0, 0.0])
@@ -103,7 +103,7 @@ def test_normalize_or_nan_flags_instead_of_raising() -> None:
 
 def test_normalize_or_nan_checks_shape() -> None:
     with pytest.raises(GeometryError, match=r"shape \(\.\.\., 3\), got \(2,\)"):
-        sphere.normalize_or_nan([1.0, 2.0])
+        geometry.normalize_or_nan([1.0, 2.0])
 
 
 # ---------------------------------------------------------------------- positive shell
@@ -136,44 +136,44 @@ SHELL_CASES = [
 
 @pytest.mark.parametrize(("p", "expected"), SHELL_CASES)
 def test_on_positive_shell_cases(p: list[float], expected: bool) -> None:
-    assert bool(sphere.on_positive_shell(p)) is expected
+    assert bool(geometry.on_positive_shell(p)) is expected
 
 
 @pytest.mark.parametrize(("p", "expected"), SHELL_CASES)
 def test_to_positive_shell_cases(p: list[float], expected: bool) -> None:
-    q = sphere.to_positive_shell(p)
+    q = geometry.to_positive_shell(p)
     np.testing.assert_array_equal(q, np.array(p) if expected else -np.array(p))
-    assert sphere.on_positive_shell(q)
-    assert sphere.positive_shell_sign(p) == (1.0 if expected else -1.0)
+    assert geometry.on_positive_shell(q)
+    assert geometry.positive_shell_sign(p) == (1.0 if expected else -1.0)
 
 
 def test_positive_shell_custom_tolerance() -> None:
     p = [1e-6, -1.0, 0.0]
-    assert sphere.on_positive_shell(p)
-    assert not sphere.on_positive_shell(p, atol=1e-5)
-    np.testing.assert_array_equal(sphere.to_positive_shell(p, atol=1e-5), [-1e-6, 1.0, 0.0])
+    assert geometry.on_positive_shell(p)
+    assert not geometry.on_positive_shell(p, atol=1e-5)
+    np.testing.assert_array_equal(geometry.to_positive_shell(p, atol=1e-5), [-1e-6, 1.0, 0.0])
 
 
 def test_to_positive_shell_has_no_negative_zeros() -> None:
-    q = sphere.to_positive_shell([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+    q = geometry.to_positive_shell([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
     assert not np.any(np.signbit(q[q == 0.0]))
 
 
 def test_positive_shell_batched_shapes() -> None:
     p = random_unit_vectors(np.random.default_rng(RNG_SEED), 24).reshape(2, 3, 4, 3)
-    assert sphere.on_positive_shell(p).shape == (2, 3, 4)
-    assert sphere.to_positive_shell(p).shape == (2, 3, 4, 3)
-    assert sphere.positive_shell_sign(p).shape == (2, 3, 4)
-    assert np.all(sphere.on_positive_shell(sphere.to_positive_shell(p)))
+    assert geometry.on_positive_shell(p).shape == (2, 3, 4)
+    assert geometry.to_positive_shell(p).shape == (2, 3, 4, 3)
+    assert geometry.positive_shell_sign(p).shape == (2, 3, 4)
+    assert np.all(geometry.on_positive_shell(geometry.to_positive_shell(p)))
 
 
 @given(unit_vectors())
 def test_exactly_one_of_p_and_minus_p_on_the_shell(p: np.ndarray) -> None:
-    assert bool(sphere.on_positive_shell(p)) != bool(sphere.on_positive_shell(-p))
-    q = sphere.to_positive_shell(p)
-    assert sphere.on_positive_shell(q)
-    np.testing.assert_array_equal(sphere.to_positive_shell(q), q)  # idempotent
-    np.testing.assert_array_equal(sphere.to_positive_shell(-p), q)  # one representative per axis
+    assert bool(geometry.on_positive_shell(p)) != bool(geometry.on_positive_shell(-p))
+    q = geometry.to_positive_shell(p)
+    assert geometry.on_positive_shell(q)
+    np.testing.assert_array_equal(geometry.to_positive_shell(q), q)  # idempotent
+    np.testing.assert_array_equal(geometry.to_positive_shell(-p), q)  # one representative per axis
 
 
 @given(st.floats(-1e-12, 1e-12), st.floats(0.0, 2 * np.pi))
@@ -183,7 +183,7 @@ def test_igc_points_keep_a_stable_representative(noise: float, t: float) -> None
     if abs(c[1]) <= 1e-12:
         c[1] = 0.0
     noisy = c + np.array([noise, 0.0, 0.0])
-    q, q_noisy = sphere.to_positive_shell(c), sphere.to_positive_shell(noisy)
+    q, q_noisy = geometry.to_positive_shell(c), geometry.to_positive_shell(noisy)
     assert q[1] > 0 or (q[1] == 0 and q[2] > 0)
     np.testing.assert_allclose(q_noisy[1:], q[1:], atol=0)
 
@@ -191,49 +191,49 @@ def test_igc_points_keep_a_stable_representative(noise: float, t: float) -> None
 # ---------------------------------------------------------------------- arcs and angles
 def test_arc_length_simple_values() -> None:
     e = np.eye(3)
-    np.testing.assert_allclose(sphere.arc_length(e[0], e[1]), np.pi / 2, rtol=1e-15)
-    assert sphere.arc_length(e[0], e[0]) == 0.0
-    assert sphere.arc_length(e[2], -e[2]) == np.pi
+    np.testing.assert_allclose(geometry.arc_length(e[0], e[1]), np.pi / 2, rtol=1e-15)
+    assert geometry.arc_length(e[0], e[0]) == 0.0
+    assert geometry.arc_length(e[2], -e[2]) == np.pi
 
 
 @pytest.mark.parametrize("t", [0.0, 1e-15, 1e-12, 1e-9, 1e-6, 0.5, np.pi / 2, 3.0, np.pi - 1e-6, np.pi - 1e-9])
 def test_arc_length_accurate_near_zero_and_pi(t: float) -> None:
-    p = sphere.normalize([0.3, -0.5, 0.8])
+    p = geometry.normalize([0.3, -0.5, 0.8])
     q = _point_at(p, t)
     # absolute accuracy of a few ulps of pi, and relative accuracy near 0 (arccos would lose both)
-    assert abs(float(sphere.arc_length(p, q)) - t) <= 1e-15 + 1e-12 * t
+    assert abs(float(geometry.arc_length(p, q)) - t) <= 1e-15 + 1e-12 * t
 
 
 @given(unit_vectors(), st.floats(0.0, np.pi))
 def test_arc_length_of_a_constructed_arc(p: np.ndarray, t: float) -> None:
     q = _point_at(p, t)
-    assert abs(float(sphere.arc_length(p, q)) - t) < 1e-14
-    assert abs(float(sphere.arc_length(q, p)) - t) < 1e-14
+    assert abs(float(geometry.arc_length(p, q)) - t) < 1e-14
+    assert abs(float(geometry.arc_length(q, p)) - t) < 1e-14
 
 
 @given(unit_vectors(), unit_vectors())
 def test_axis_angle_is_the_smaller_of_the_two_arcs(p: np.ndarray, q: np.ndarray) -> None:
-    arc = float(sphere.arc_length(p, q))
-    angle = float(sphere.axis_angle(p, q))
+    arc = float(geometry.arc_length(p, q))
+    angle = float(geometry.axis_angle(p, q))
     assert 0.0 <= angle <= np.pi / 2 + 1e-15
     assert abs(angle - min(arc, np.pi - arc)) < 1e-14
-    assert abs(float(sphere.axis_angle(p, -q)) - angle) < 1e-15
+    assert abs(float(geometry.axis_angle(p, -q)) - angle) < 1e-15
 
 
 def test_arc_functions_broadcast_and_check_shapes() -> None:
     p = random_unit_vectors(np.random.default_rng(RNG_SEED), 12).reshape(4, 3, 3)
-    assert sphere.arc_length(p, [1.0, 0.0, 0.0]).shape == (4, 3)
-    assert sphere.axis_angle(p[:, :1], p).shape == (4, 3)
+    assert geometry.arc_length(p, [1.0, 0.0, 0.0]).shape == (4, 3)
+    assert geometry.axis_angle(p[:, :1], p).shape == (4, 3)
     with pytest.raises(GeometryError, match=r"Expected q of shape \(\.\.\., 3\), got \(2,\)"):
-        sphere.arc_length([1.0, 0.0, 0.0], [1.0, 0.0])
+        geometry.arc_length([1.0, 0.0, 0.0], [1.0, 0.0])
     with pytest.raises(GeometryError, match=r"Expected p of shape"):
-        sphere.axis_angle([1.0], [1.0, 0.0, 0.0])
+        geometry.axis_angle([1.0], [1.0, 0.0, 0.0])
 
 
 # ---------------------------------------------------------------------- great circles
 @given(unit_vectors(), unit_vectors())
 def test_great_circle_normal_is_unit_and_perpendicular(p: np.ndarray, q: np.ndarray) -> None:
-    n = sphere.great_circle_normal(p, q)
+    n = geometry.great_circle_normal(p, q)
     if np.linalg.norm(np.cross(p, q)) <= 1e-12:
         assert np.all(np.isnan(n))
         return
@@ -241,7 +241,7 @@ def test_great_circle_normal_is_unit_and_perpendicular(p: np.ndarray, q: np.ndar
     bound = 1e-15 + 1e-15 / np.linalg.norm(np.cross(p, q))  # rounding of p x q, divided by its length
     assert abs(n @ p) < bound and abs(n @ q) < bound
     assert n @ np.cross(p, q) > 0  # right-handed: from p towards q
-    assert sphere.lies_on_great_circle(p, n) and sphere.lies_on_great_circle(q, n)
+    assert geometry.lies_on_great_circle(p, n) and geometry.lies_on_great_circle(q, n)
 
 
 @pytest.mark.parametrize(
@@ -254,16 +254,16 @@ def test_great_circle_normal_is_unit_and_perpendicular(p: np.ndarray, q: np.ndar
     ],
 )
 def test_great_circle_normal_undetermined(q: list[float]) -> None:
-    assert np.all(np.isnan(sphere.great_circle_normal([0.0, 0.6, 0.8], q)))
+    assert np.all(np.isnan(geometry.great_circle_normal([0.0, 0.6, 0.8], q)))
 
 
 def test_lies_on_great_circle() -> None:
     n = np.array([0.0, 0.0, 1.0])
-    assert sphere.lies_on_great_circle([1.0, 0.0, 0.0], n)
-    assert sphere.lies_on_great_circle([0.6, 0.8, 1e-10], n)
-    assert not sphere.lies_on_great_circle([0.6, 0.8, 1e-8], n)
-    assert sphere.lies_on_great_circle([0.6, 0.8, 1e-8], n, atol=1e-7)
-    out = sphere.lies_on_great_circle(np.eye(3), n)
+    assert geometry.lies_on_great_circle([1.0, 0.0, 0.0], n)
+    assert geometry.lies_on_great_circle([0.6, 0.8, 1e-10], n)
+    assert not geometry.lies_on_great_circle([0.6, 0.8, 1e-8], n)
+    assert geometry.lies_on_great_circle([0.6, 0.8, 1e-8], n, atol=1e-7)
+    out = geometry.lies_on_great_circle(np.eye(3), n)
     np.testing.assert_array_equal(out, [True, True, False])
 
 
@@ -271,11 +271,11 @@ def test_triple_product_against_determinant() -> None:
     rng = np.random.default_rng(RNG_SEED)
     a, b, c = (random_unit_vectors(rng, 10) for _ in range(3))
     expected = np.linalg.det(np.stack([a, b, c], axis=-2))
-    np.testing.assert_allclose(sphere.triple_product(a, b, c), expected, atol=1e-15)
-    assert sphere.triple_product(*np.eye(3)) == 1.0
+    np.testing.assert_allclose(geometry.triple_product(a, b, c), expected, atol=1e-15)
+    assert geometry.triple_product(*np.eye(3)) == 1.0
     # three points of one great circle
-    p = sphere.normalize([1.0, 2.0, 3.0])
-    assert abs(float(sphere.triple_product(p, _point_at(p, 0.7), _point_at(p, 2.1)))) < 1e-15
+    p = geometry.normalize([1.0, 2.0, 3.0])
+    assert abs(float(geometry.triple_product(p, _point_at(p, 0.7), _point_at(p, 2.1)))) < 1e-15
 
 
 # ---------------------------------------------------------------------- intersections
@@ -286,7 +286,7 @@ def _assert_kind(kind: np.ndarray, expected: IntersectionKind) -> None:
 
 
 def test_intersection_docstring_case() -> None:
-    point, kind = sphere.great_circle_intersection([0, 1, 0], [0, 0, 1], [1, 0, 0], [0, 0, 1])
+    point, kind = geometry.great_circle_intersection([0, 1, 0], [0, 0, 1], [1, 0, 0], [0, 0, 1])
     np.testing.assert_array_equal(point, [0.0, 0.0, 1.0])
     assert kind.shape == ()
     _assert_kind(kind, IntersectionKind.POINT)
@@ -295,35 +295,35 @@ def test_intersection_docstring_case() -> None:
 def test_intersection_of_two_generic_circles() -> None:
     rng = np.random.default_rng(RNG_SEED)
     p1, q1, p2, q2 = random_unit_vectors(rng, 4)
-    point, kind = sphere.great_circle_intersection(p1, q1, p2, q2)
+    point, kind = geometry.great_circle_intersection(p1, q1, p2, q2)
     _assert_kind(kind, IntersectionKind.POINT)
     # independent: the common axis is the null space of [n1; n2]
     n1, n2 = np.cross(p1, q1), np.cross(p2, q2)
     axis = np.linalg.svd(np.stack([n1, n2]))[2][-1]
-    assert float(sphere.axis_angle(point, axis)) < 1e-14
-    assert sphere.on_positive_shell(point)
+    assert float(geometry.axis_angle(point, axis)) < 1e-14
+    assert geometry.on_positive_shell(point)
     assert abs(np.linalg.norm(point) - 1.0) < 1e-15
 
 
 def test_intersection_same_circle() -> None:
-    p = sphere.normalize([0.2, 0.5, -0.4])
+    p = geometry.normalize([0.2, 0.5, -0.4])
     a, b, c, d = (_point_at(p, t) for t in (0.1, 1.2, 2.0, 4.0))
     for p2, q2 in [(c, d), (d, c), (a, b), (-a, c)]:  # either orientation, or the very same points
-        point, kind = sphere.great_circle_intersection(a, b, p2, q2)
+        point, kind = geometry.great_circle_intersection(a, b, p2, q2)
         _assert_kind(kind, IntersectionKind.SAME_CIRCLE)
         assert np.all(np.isnan(point))
 
 
 def test_intersection_same_circle_within_tolerance() -> None:
     e = np.eye(3)
-    tilt = lambda s: sphere.normalize([0.0, 1.0, s])
+    tilt = lambda s: geometry.normalize([0.0, 1.0, s])
     # circle 1: the equator through e0, e1; circle 2 through e0 and e1 tilted by sine s
-    point, kind = sphere.great_circle_intersection(e[0], e[1], e[0], tilt(1e-11))
+    point, kind = geometry.great_circle_intersection(e[0], e[1], e[0], tilt(1e-11))
     _assert_kind(kind, IntersectionKind.SAME_CIRCLE)
-    point, kind = sphere.great_circle_intersection(e[0], e[1], e[0], tilt(1e-6))
+    point, kind = geometry.great_circle_intersection(e[0], e[1], e[0], tilt(1e-6))
     _assert_kind(kind, IntersectionKind.POINT)
     np.testing.assert_allclose(point, e[0], atol=1e-15)
-    point, kind = sphere.great_circle_intersection(e[0], e[1], e[0], tilt(1e-6), atol=1e-5)
+    point, kind = geometry.great_circle_intersection(e[0], e[1], e[0], tilt(1e-6), atol=1e-5)
     _assert_kind(kind, IntersectionKind.SAME_CIRCLE)
 
 
@@ -333,12 +333,12 @@ def test_intersection_undetermined_circle(which: str, how: str) -> None:
     rng = np.random.default_rng(RNG_SEED)
     p1, q1, p2, q2 = random_unit_vectors(rng, 4)
     bad = {"coincident": lambda p: p, "antipodal": lambda p: -p,
-           "coincident within tolerance": lambda p: sphere.normalize(p + 1e-11 * _perpendicular(p))}[how]
+           "coincident within tolerance": lambda p: geometry.normalize(p + 1e-11 * _perpendicular(p))}[how]
     if which in ("first", "both"):
         q1 = bad(p1)
     if which in ("second", "both"):
         q2 = bad(p2)
-    point, kind = sphere.great_circle_intersection(p1, q1, p2, q2)
+    point, kind = geometry.great_circle_intersection(p1, q1, p2, q2)
     _assert_kind(kind, IntersectionKind.UNDETERMINED_CIRCLE)
     assert np.all(np.isnan(point))
 
@@ -346,14 +346,14 @@ def test_intersection_undetermined_circle(which: str, how: str) -> None:
 def test_intersection_undetermined_beats_same_circle() -> None:
     """Both circles degenerate at one point: the circles are undetermined, not the same."""
     p = np.array([0.0, 0.0, 1.0])
-    point, kind = sphere.great_circle_intersection(p, p, p, -p)
+    point, kind = geometry.great_circle_intersection(p, p, p, -p)
     _assert_kind(kind, IntersectionKind.UNDETERMINED_CIRCLE)
     assert np.all(np.isnan(point))
 
 
 def test_intersection_with_nan_input_is_undetermined() -> None:
     nan = np.full(3, np.nan)
-    point, kind = sphere.great_circle_intersection(nan, [0, 1, 0], [1, 0, 0], [0, 0, 1])
+    point, kind = geometry.great_circle_intersection(nan, [0, 1, 0], [1, 0, 0], [0, 0, 1])
     _assert_kind(kind, IntersectionKind.UNDETERMINED_CIRCLE)
     assert np.all(np.isnan(point))
 
@@ -375,21 +375,21 @@ def test_intersection_on_the_igc(common: list[float], expected: list[float]) -> 
     rng = np.random.default_rng(RNG_SEED)
     for _ in range(20):  # through c and random other points: rounding may leave x = +-1e-17
         a, b = random_unit_vectors(rng, 2)
-        point, kind = sphere.great_circle_intersection(c, a, b, c)
+        point, kind = geometry.great_circle_intersection(c, a, b, c)
         _assert_kind(kind, IntersectionKind.POINT)
         np.testing.assert_allclose(point, expected, atol=1e-14)
-        assert sphere.on_positive_shell(point)
+        assert geometry.on_positive_shell(point)
 
 
 def test_intersection_of_circles_meeting_on_the_igc_from_points_off_it() -> None:
     # circle 1: the plane y = z; circle 2: the plane -x + y - z = 0; none of the four
     # defining points is on the IGC, the common point (0, 1, 1)/sqrt(2) is
-    a1, b1 = sphere.normalize([1.0, 1.0, 1.0]), sphere.normalize([-1.0, 1.0, 1.0])
-    a2, b2 = sphere.normalize([1.0, 1.0, 0.0]), sphere.normalize([-1.0, 1.0, 2.0])
-    point, kind = sphere.great_circle_intersection(a1, b1, a2, b2)
+    a1, b1 = geometry.normalize([1.0, 1.0, 1.0]), geometry.normalize([-1.0, 1.0, 1.0])
+    a2, b2 = geometry.normalize([1.0, 1.0, 0.0]), geometry.normalize([-1.0, 1.0, 2.0])
+    point, kind = geometry.great_circle_intersection(a1, b1, a2, b2)
     _assert_kind(kind, IntersectionKind.POINT)
     np.testing.assert_allclose(point, [0.0, 2**-0.5, 2**-0.5], atol=1e-15)
-    yz, inf = sphere.to_reference_plane(point)
+    yz, inf = geometry.to_reference_plane(point)
     assert bool(inf)
     np.testing.assert_allclose(yz, [2**-0.5, 2**-0.5], atol=1e-15)
 
@@ -401,17 +401,17 @@ def test_intersection_batched_equals_looped() -> None:
     p2[2], q2[2] = q1[2], p1[2]  # same circle
     q2[3] = -p2[3]  # undetermined (antipodal)
     p1[4], q1[4], p2[4] = [0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]  # IGC
-    points, kinds = sphere.great_circle_intersection(p1, q1, p2, q2)
+    points, kinds = geometry.great_circle_intersection(p1, q1, p2, q2)
     assert points.shape == (6, 3) and kinds.shape == (6,)
     for k in range(6):
-        point, kind = sphere.great_circle_intersection(p1[k], q1[k], p2[k], q2[k])
+        point, kind = geometry.great_circle_intersection(p1[k], q1[k], p2[k], q2[k])
         np.testing.assert_array_equal(points[k], point)
         assert kinds[k] is kind[()]
     assert [kinds[k] for k in (1, 2, 3)] == [
         IntersectionKind.UNDETERMINED_CIRCLE, IntersectionKind.SAME_CIRCLE, IntersectionKind.UNDETERMINED_CIRCLE
     ]
     assert all(isinstance(kk, IntersectionKind) for kk in kinds)
-    points2, kinds2 = sphere.great_circle_intersection(
+    points2, kinds2 = geometry.great_circle_intersection(
         p1.reshape(2, 3, 3), q1.reshape(2, 3, 3), p2.reshape(2, 3, 3), q2.reshape(2, 3, 3)
     )
     assert points2.shape == (2, 3, 3) and kinds2.shape == (2, 3)
@@ -426,8 +426,8 @@ def test_intersection_kind_values() -> None:
 
 @given(unit_vectors(), unit_vectors(), unit_vectors(), unit_vectors())
 def test_intersection_lies_on_both_circles_on_the_positive_shell(p1, q1, p2, q2) -> None:  # type: ignore[no-untyped-def]
-    point, kind = sphere.great_circle_intersection(p1, q1, p2, q2)
-    n1, n2 = sphere.great_circle_normal(p1, q1, 1e-9), sphere.great_circle_normal(p2, q2, 1e-9)
+    point, kind = geometry.great_circle_intersection(p1, q1, p2, q2)
+    n1, n2 = geometry.great_circle_normal(p1, q1, 1e-9), geometry.great_circle_normal(p2, q2, 1e-9)
     if np.isnan(n1[0]) or np.isnan(n2[0]):
         _assert_kind(kind, IntersectionKind.UNDETERMINED_CIRCLE)
         return
@@ -437,12 +437,12 @@ def test_intersection_lies_on_both_circles_on_the_positive_shell(p1, q1, p2, q2)
     _assert_kind(kind, IntersectionKind.POINT)
     assert abs(np.linalg.norm(point) - 1.0) < 1e-14
     assert abs(point @ n1) < 1e-12 and abs(point @ n2) < 1e-12
-    assert sphere.on_positive_shell(point)
+    assert geometry.on_positive_shell(point)
 
 
 # ---------------------------------------------------------------------- reference plane
 def test_reference_plane_simple_points() -> None:
-    yz, inf = sphere.to_reference_plane([[1.0, 0.0, 0.0], [1.0, 1.0, -2.0], [-1.0, 1.0, -2.0], [0.0, 0.6, 0.8]])
+    yz, inf = geometry.to_reference_plane([[1.0, 0.0, 0.0], [1.0, 1.0, -2.0], [-1.0, 1.0, -2.0], [0.0, 0.6, 0.8]])
     np.testing.assert_allclose(yz, [[0.0, 0.0], [1.0, -2.0], [-1.0, 2.0], [0.6, 0.8]], rtol=1e-15)
     np.testing.assert_array_equal(inf, [False, False, False, True])
 
@@ -459,18 +459,18 @@ def test_reference_plane_simple_points() -> None:
     ],
 )
 def test_igc_points_project_to_directions(p: list[float], direction: list[float]) -> None:
-    yz, inf = sphere.to_reference_plane(p)
+    yz, inf = geometry.to_reference_plane(p)
     assert bool(inf)
     np.testing.assert_allclose(yz, direction, atol=1e-15)
-    back = sphere.from_reference_plane(yz, inf)
-    np.testing.assert_allclose(back, sphere.to_positive_shell(np.array(p) * [0, 1, 1]), atol=1e-15)
+    back = geometry.from_reference_plane(yz, inf)
+    np.testing.assert_allclose(back, geometry.to_positive_shell(np.array(p) * [0, 1, 1]), atol=1e-15)
 
 
 def test_from_reference_plane_directions_are_axes() -> None:
     """A direction at infinity and its opposite are one IGC point."""
-    a = sphere.from_reference_plane([0.6, 0.8], True)
-    b = sphere.from_reference_plane([-0.6, -0.8], True)
-    c = sphere.from_reference_plane([3.0, 4.0], True)
+    a = geometry.from_reference_plane([0.6, 0.8], True)
+    b = geometry.from_reference_plane([-0.6, -0.8], True)
+    c = geometry.from_reference_plane([3.0, 4.0], True)
     np.testing.assert_allclose(a, [0.0, 0.6, 0.8], atol=1e-15)
     np.testing.assert_allclose(b, a, atol=1e-15)
     np.testing.assert_allclose(c, a, atol=1e-15)
@@ -478,10 +478,10 @@ def test_from_reference_plane_directions_are_axes() -> None:
 
 @given(unit_vectors())
 def test_sphere_plane_sphere_round_trip(p: np.ndarray) -> None:
-    yz, inf = sphere.to_reference_plane(p)
-    back = sphere.from_reference_plane(yz, inf)
+    yz, inf = geometry.to_reference_plane(p)
+    back = geometry.from_reference_plane(yz, inf)
     # within the IGC tolerance (ATOL) a point counts as on the IGC: it comes back with x = 0
-    np.testing.assert_allclose(back, sphere.to_positive_shell(p), atol=1e-14 + (sphere.ATOL if inf else 0.0))
+    np.testing.assert_allclose(back, geometry.to_positive_shell(p), atol=1e-14 + (geometry.ATOL if inf else 0.0))
 
 
 @given(unit_vectors(), st.booleans())
@@ -489,18 +489,18 @@ def test_igc_round_trip(v: np.ndarray, negate: bool) -> None:
     p = np.array([0.0, v[1], v[2]])
     if np.linalg.norm(p) < 0.1:
         return
-    p = sphere.normalize(p) * (-1 if negate else 1)
-    yz, inf = sphere.to_reference_plane(p)
+    p = geometry.normalize(p) * (-1 if negate else 1)
+    yz, inf = geometry.to_reference_plane(p)
     assert bool(inf)
     assert abs(np.linalg.norm(yz) - 1.0) < 1e-15
-    np.testing.assert_allclose(sphere.from_reference_plane(yz, inf), sphere.to_positive_shell(p), atol=1e-15)
+    np.testing.assert_allclose(geometry.from_reference_plane(yz, inf), geometry.to_positive_shell(p), atol=1e-15)
 
 
 @given(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6))
 def test_plane_sphere_plane_round_trip(y: float, z: float) -> None:
-    p = sphere.from_reference_plane([y, z])
-    assert sphere.on_positive_shell(p) and p[0] > 0
-    yz, inf = sphere.to_reference_plane(p)
+    p = geometry.from_reference_plane([y, z])
+    assert geometry.on_positive_shell(p) and p[0] > 0
+    yz, inf = geometry.to_reference_plane(p)
     assert not bool(inf)
     np.testing.assert_allclose(yz, [y, z], rtol=1e-12, atol=1e-12)
 
@@ -508,7 +508,7 @@ def test_plane_sphere_plane_round_trip(y: float, z: float) -> None:
 def test_reference_plane_central_projection_is_collinear_with_o() -> None:
     """The plane point (1, y, z) lies on the line through O and the sphere point."""
     p = random_unit_vectors(np.random.default_rng(RNG_SEED), 50)
-    yz, inf = sphere.to_reference_plane(p)
+    yz, inf = geometry.to_reference_plane(p)
     assert not inf.any()
     plane = np.concatenate([np.ones((50, 1)), yz], axis=-1)
     np.testing.assert_allclose(np.cross(plane, p), 0.0, atol=1e-12 * np.abs(plane).max())
@@ -517,11 +517,11 @@ def test_reference_plane_central_projection_is_collinear_with_o() -> None:
 def test_reference_plane_batched_shapes() -> None:
     p = random_unit_vectors(np.random.default_rng(RNG_SEED), 20).reshape(4, 5, 3)
     p[0, 0] = [0.0, 0.0, -1.0]
-    yz, inf = sphere.to_reference_plane(p)
+    yz, inf = geometry.to_reference_plane(p)
     assert yz.shape == (4, 5, 2) and inf.shape == (4, 5)
-    back = sphere.from_reference_plane(yz, inf)
+    back = geometry.from_reference_plane(yz, inf)
     assert back.shape == (4, 5, 3)
-    np.testing.assert_allclose(back, sphere.to_positive_shell(p), atol=1e-13)
+    np.testing.assert_allclose(back, geometry.to_positive_shell(p), atol=1e-13)
 
 
 @pytest.mark.parametrize(
@@ -538,18 +538,18 @@ def test_reference_plane_batched_shapes() -> None:
 )
 def test_from_reference_plane_errors(yz: object, at_inf: object, match: str) -> None:
     with pytest.raises(GeometryError, match=match):
-        sphere.from_reference_plane(yz, at_inf)  # type: ignore[arg-type]
+        geometry.from_reference_plane(yz, at_inf)  # type: ignore[arg-type]
 
 
 def test_to_reference_plane_wrong_shape() -> None:
     with pytest.raises(GeometryError, match=r"Expected v of shape \(\.\.\., 3\), got \(2,\)"):
-        sphere.to_reference_plane([1.0, 0.0])
+        geometry.to_reference_plane([1.0, 0.0])
 
 
 # ---------------------------------------------------------------------- rotations
 @given(unit_vectors(), st.floats(-10.0, 10.0))
 def test_rotation_matrix_orthonormal_right_handed_matches_scipy(axis: np.ndarray, angle: float) -> None:
-    r = sphere.rotation_matrix(axis, angle)
+    r = geometry.rotation_matrix(axis, angle)
     assert r.shape == (3, 3)
     np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-14)
     assert abs(np.linalg.det(r) - 1.0) < 1e-14
@@ -561,15 +561,15 @@ def test_rotation_matrix_is_right_handed() -> None:
     e = np.eye(3)
     for k in range(3):
         i, j = (k + 1) % 3, (k + 2) % 3
-        np.testing.assert_allclose(sphere.rotation_matrix(e[k], np.pi / 2) @ e[i], e[j], atol=1e-15)
+        np.testing.assert_allclose(geometry.rotation_matrix(e[k], np.pi / 2) @ e[i], e[j], atol=1e-15)
     # a small positive rotation moves x towards y about +z
-    v = sphere.rotation_matrix([0.0, 0.0, 1.0], 1e-3) @ e[0]
+    v = geometry.rotation_matrix([0.0, 0.0, 1.0], 1e-3) @ e[0]
     assert v[1] > 0
 
 
 def test_rotation_matrix_normalises_its_axis() -> None:
     np.testing.assert_allclose(
-        sphere.rotation_matrix([0.0, 0.0, 5.0], 0.3), sphere.rotation_matrix([0.0, 0.0, 1.0], 0.3), atol=1e-15
+        geometry.rotation_matrix([0.0, 0.0, 5.0], 0.3), geometry.rotation_matrix([0.0, 0.0, 1.0], 0.3), atol=1e-15
     )
 
 
@@ -577,12 +577,12 @@ def test_rotation_matrix_broadcasts() -> None:
     rng = np.random.default_rng(RNG_SEED)
     axes = random_unit_vectors(rng, 6).reshape(2, 3, 3)
     angles = rng.uniform(-np.pi, np.pi, size=(2, 3))
-    r = sphere.rotation_matrix(axes, angles)
+    r = geometry.rotation_matrix(axes, angles)
     assert r.shape == (2, 3, 3, 3)
     for i in range(2):
         for j in range(3):
-            np.testing.assert_allclose(r[i, j], sphere.rotation_matrix(axes[i, j], angles[i, j]), atol=0)
-    assert sphere.rotation_matrix(axes[0, 0], angles[0]).shape == (3, 3, 3)
+            np.testing.assert_allclose(r[i, j], geometry.rotation_matrix(axes[i, j], angles[i, j]), atol=0)
+    assert geometry.rotation_matrix(axes[0, 0], angles[0]).shape == (3, 3, 3)
 
 
 @pytest.mark.parametrize(
@@ -595,15 +595,15 @@ def test_rotation_matrix_broadcasts() -> None:
 )
 def test_rotation_matrix_errors(axis: list[float], match: str) -> None:
     with pytest.raises(GeometryError, match=match):
-        sphere.rotation_matrix(axis, 0.5)
+        geometry.rotation_matrix(axis, 0.5)
 
 
 def test_skew_is_the_cross_product_matrix() -> None:
     rng = np.random.default_rng(RNG_SEED)
     v, w = rng.normal(size=(2, 7, 3))
-    s = sphere.skew(v)
+    s = geometry.skew(v)
     assert s.shape == (7, 3, 3)
     np.testing.assert_allclose(np.einsum("...ij,...j->...i", s, w), np.cross(v, w), atol=1e-14)
     np.testing.assert_array_equal(s, -np.swapaxes(s, -1, -2))
     with pytest.raises(GeometryError, match=r"shape \(\.\.\., 3\), got \(4,\)"):
-        sphere.skew([1.0, 2.0, 3.0, 4.0])
+        geometry.skew([1.0, 2.0, 3.0, 4.0])

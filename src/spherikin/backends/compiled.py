@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import Mechanism
-from .position import closed_form_modes, dyad_plan
+from ..model import Mechanism
+from ..position import closed_form_modes, dyad_plan
 
 FloatArray = NDArray[np.float64]
 
@@ -330,8 +330,8 @@ def closed_form_poses(mech: Mechanism, values: FloatArray, mode: int) -> tuple[F
 
 # ====================================================================== analysis plan
 def _plan_sub(mech: Mechanism, input_joint: str, locked: list[str]) -> dict[str, Any]:
-    from .poles import mechanism_kennedy_plan
-    from .singularity import RelationPoles
+    from ..kinematics.poles import mechanism_kennedy_plan
+    from ..kinematics.singularity import RelationPoles
 
     plan, classes = mechanism_kennedy_plan(mech, locked)
     rel = RelationPoles.of(mech, input_joint)
@@ -1074,7 +1074,7 @@ def analysis_kernel(mech: Mechanism, axes: FloatArray, tol: float) -> tuple[dict
         False where the caller must recompute the pose with the NumPy kernel (the
         other entries of that pose are then undefined).
     """
-    from .singularity import CONDITIONS_1DOF, STATEMENTS_NDOF
+    from ..kinematics.singularity import CONDITIONS_1DOF, STATEMENTS_NDOF
 
     tables = _analysis_tables(mech)
     assert tables is not None

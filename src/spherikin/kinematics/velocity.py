@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .model import Mechanism
+from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
 

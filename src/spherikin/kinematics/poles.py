@@ -18,8 +18,8 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
-from . import sphere
-from .model import Mechanism
+from .. import geometry
+from ..model import Mechanism
 from .velocity import RANK_TOL, velocity_analysis
 
 FloatArray = NDArray[np.float64]
@@ -134,7 +134,7 @@ def kennedy_poles(plan: KennedyPlan, axes: FloatArray, tol: float = KENNEDY_TOL)
     poles = np.full((*batch, n, n, 3), np.nan)
     weight_of = np.zeros((*batch, n, n))  # conditioning of each constructed pole
     for (a, b), j in plan.primary.items():
-        p = sphere.to_positive_shell(axes[..., j, :])
+        p = geometry.to_positive_shell(axes[..., j, :])
         poles[..., a, b, :] = p
         poles[..., b, a, :] = p
         weight_of[..., a, b] = weight_of[..., b, a] = 1.0
@@ -143,7 +143,7 @@ def kennedy_poles(plan: KennedyPlan, axes: FloatArray, tol: float = KENNEDY_TOL)
         raw = np.stack(
             [np.cross(poles[..., a, c, :], poles[..., c, b, :]) for c in step.candidates], axis=-2
         )  # (..., m, 3)
-        normals = sphere.normalize_or_nan(raw, tol)
+        normals = geometry.normalize_or_nan(raw, tol)
         # Conditioning, propagated (a pole's error ~ eps / weight, joint axes weigh 1): a
         # circle's normal is as good as the sine of its two poles times the worse of their
         # weights; an intersection as the sine of its two circles times the worse circle.
@@ -163,7 +163,7 @@ def kennedy_poles(plan: KennedyPlan, axes: FloatArray, tol: float = KENNEDY_TOL)
             best_quality = np.where(better, quality, best_quality)
             best_weight = np.where(better, weight, best_weight)
         ok = best_quality > tol
-        point = sphere.to_positive_shell(np.where(ok[..., None], best, 1.0) / np.where(ok, best_quality, 1.0)[..., None])
+        point = geometry.to_positive_shell(np.where(ok[..., None], best, 1.0) / np.where(ok, best_quality, 1.0)[..., None])
         point = np.where(ok[..., None], point, np.nan)
         weight = np.where(ok, best_weight, 0.0)
         if step.retry:
@@ -346,7 +346,7 @@ def instant_poles(
                 poles.append(Pole(names, None, primary, False, "locked" if primary or locked_idx else "none"))
                 continue
             if primary and jk not in locked_idx:
-                p = sphere.to_positive_shell(axes[jk])
+                p = geometry.to_positive_shell(axes[jk])
                 poles.append(Pole(names, p, True, True, "joint", kennedy=p))
                 continue
             g = geometric[ca, cb]
@@ -359,11 +359,11 @@ def instant_poles(
                 u, s_rel, _ = np.linalg.svd(omega)
                 free = len(s_rel) > 1 and s_rel[1] > tol * max(s_rel[0], 1.0)
                 if s_rel[0] > tol * scale and not free:
-                    v_point = sphere.to_positive_shell(u[:, 0])
+                    v_point = geometry.to_positive_shell(u[:, 0])
             if free:
                 poles.append(Pole(names, None, primary, False, "none", kennedy=g_point))
             elif g_point is not None:
-                disc = None if v_point is None else float(sphere.axis_angle(g_point, v_point))
+                disc = None if v_point is None else float(geometry.axis_angle(g_point, v_point))
                 poles.append(Pole(names, g_point, primary, True, "kennedy", g_point, v_point, disc))
             elif v_point is not None:
                 poles.append(Pole(names, v_point, primary, True, "velocity", None, v_point))

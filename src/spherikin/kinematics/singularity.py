@@ -50,8 +50,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import sphere
-from .model import Mechanism
+from .. import geometry
+from ..model import Mechanism
 from .poles import kennedy_poles, mechanism_kennedy_plan
 from .velocity import link_velocity_map, loop_equations, padded_svd, selector
 
@@ -101,7 +101,7 @@ def output_map(mech: Mechanism, axes: FloatArray) -> FloatArray:
     out = w[..., o, :, :] - w[..., k, :, :]
     if mech.output.point is not None:
         p = np.asarray(axes, dtype=float)[..., mech.joint_index[mech.output.point], :]
-        out = -np.einsum("...ab,...bj->...aj", sphere.skew(p), out)
+        out = -np.einsum("...ab,...bj->...aj", geometry.skew(p), out)
     return out
 
 
@@ -264,7 +264,7 @@ def single_dof_kernel(
         w2 = np.einsum("...cj,...j->...c", wab, x2)
         n1 = np.linalg.norm(w1, axis=-1)
         free = dof_jump & (np.linalg.norm(np.cross(w1, w2), axis=-1) > tol * np.maximum(1.0, n1 * np.linalg.norm(w2, axis=-1)))
-        vel = sphere.to_positive_shell(np.where((n1 > tol)[..., None], w1, 0.0) / np.maximum(n1, tol)[..., None])
+        vel = geometry.to_positive_shell(np.where((n1 > tol)[..., None], w1, 0.0) / np.maximum(n1, tol)[..., None])
         vel = np.where((n1 > tol)[..., None], vel, np.nan)
         point = np.where(np.isnan(g[..., :1]), vel, g)
         return np.where(free[..., None], np.nan, point)
@@ -297,7 +297,7 @@ def single_dof_kernel(
         a = np.where(use1, f1[0] * f1[1], f2[0] * f2[1])
         b = np.where(use1, f1[2] * f1[3], f2[2] * f2[3])
         factors = np.where(use1[..., None], np.stack(f1, -1), np.stack(f2, -1))
-    in_sign = sphere.positive_shell_sign(axes[..., rel.joint, :])
+    in_sign = geometry.positive_shell_sign(axes[..., rel.joint, :])
     degenerate = np.any(np.isnan(factors), axis=-1) | (np.min(np.abs(np.nan_to_num(factors, nan=0.0)), axis=-1) <= tol)
     denominator_ok = np.abs(np.nan_to_num(b, nan=0.0)) > tol
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -569,7 +569,7 @@ def multi_dof_kernel(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> dic
         triples = []
         for u, v, w_ in combinations(range(n), 3):
             spread = np.max(np.stack([_sine(p[u], p[v]), _sine(p[v], p[w_]), _sine(p[w_], p[u])], -1), axis=-1)
-            det = np.abs(sphere.triple_product(p[u], p[v], p[w_]))
+            det = np.abs(geometry.triple_product(p[u], p[v], p[w_]))
             with np.errstate(invalid="ignore", divide="ignore"):
                 triples.append(np.where(spread > 0, det / np.where(spread > 0, spread, 1.0), 0.0))
         m1b = np.min(np.stack(triples, -1), axis=-1)

@@ -94,8 +94,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from .errors import AssemblyError, InputError
-from .model import Mechanism
+from ..errors import AssemblyError, InputError
+from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
 

@@ -71,9 +71,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from .errors import InputError
-from .model import Mechanism
-from .singularity import (
+from ..errors import InputError
+from ..kinematics.singularity import (
     CONDITIONS_1DOF,
     STATEMENTS_NDOF,
     TOL,
@@ -84,7 +83,8 @@ from .singularity import (
     single_dof_kernel,
     type_code,
 )
-from .velocity import loop_equations, padded_svd, selector
+from ..kinematics.velocity import loop_equations, padded_svd, selector
+from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
 
@@ -168,7 +168,7 @@ def analyze_poses(
         ``"compiled"``: the compiled kernel of :mod:`spherikin.fastpath` (results equal
         the NumPy kernels' to rounding; poses it cannot certify are recomputed by them);
         ``"numpy"``: the kernels of :mod:`spherikin.singularity`; ``"auto"``: compiled
-        for batches of at least ``fastpath.MIN_BATCH`` poses where it applies.
+        for batches of at least ``compiled.MIN_BATCH`` poses where it applies.
     signed : bool
         Also return ``W`` (..., 3, n) and ``f_II`` (...) of :func:`output_velocities`
         and :func:`type_ii_measure` (the data of the sign-change tests).
@@ -195,7 +195,7 @@ def analyze_poses(
     >>> out["type"].shape, int(out["type"][0])
     ((1,), 0)
     """
-    from . import fastpath
+    from ..backends import compiled
 
     if engine not in ("auto", "compiled", "numpy"):
         raise InputError(f"engine: expected 'auto', 'compiled' or 'numpy', got {engine!r}")
@@ -214,13 +214,13 @@ def analyze_poses(
     w_all = np.full((flat.shape[0], 3, n_in), np.nan) if signed else None
     f2_all = np.full(flat.shape[0], np.nan) if signed else None
     idx = np.nonzero(ok)[0]
-    compiled = fastpath.available(mech) and (engine == "compiled" or (engine == "auto" and len(idx) >= fastpath.MIN_BATCH))
-    step = max(1, chunk) * (16 if compiled else 1)
+    use_compiled = compiled.available(mech) and (engine == "compiled" or (engine == "auto" and len(idx) >= compiled.MIN_BATCH))
+    step = max(1, chunk) * (16 if use_compiled else 1)
     for start in range(0, len(idx), step):
         part = idx[start:start + step]
         rest = part
-        if compiled:
-            k, w, f2, cert = fastpath.analysis_kernel(mech, flat[part], tol)
+        if use_compiled:
+            k, w, f2, cert = compiled.analysis_kernel(mech, flat[part], tol)
             good = part[cert]
             for name, value in k.items():
                 result[name][good] = value[cert]
@@ -304,10 +304,10 @@ def output_velocities(mech: Mechanism, axes: FloatArray) -> FloatArray:
 
 def _pose_velocities(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> FloatArray:
     """output_velocities of one pose (J, 3), by the compiled kernel where it applies."""
-    from . import fastpath
+    from ..backends import compiled
 
-    if fastpath.available(mech):
-        _k, w, _f2, ok = fastpath.analysis_kernel(mech, axes[None], tol)
+    if compiled.available(mech):
+        _k, w, _f2, ok = compiled.analysis_kernel(mech, axes[None], tol)
         if ok[0]:
             return w[0]
     return output_velocities(mech, axes)
@@ -395,15 +395,15 @@ class Poser:
     """
 
     def __init__(self, mech: Mechanism, branch: int | None = None) -> None:
-        from . import fastpath
+        from ..backends import compiled
 
         self.mech = mech
-        signs = fastpath.mode_signs(mech)
+        signs = compiled.mode_signs(mech)
         self.closed = signs is not None
         if self.closed:
             assert signs is not None
             if branch is None:
-                fm = fastpath.file_mode(mech)
+                fm = compiled.file_mode(mech)
                 branch = 0 if fm is None else fm
             if not 0 <= branch < len(signs):
                 raise InputError(f"--branch: expected a mode from 0 to {len(signs) - 1}, got {branch}")
@@ -424,19 +424,19 @@ class Poser:
     def poses(self, values: FloatArray) -> tuple[FloatArray, FloatArray | None]:
         """Poses for inputs (..., n_in); NaN where not assembled; and the dyad
         discriminants (..., n_dyads) where the closed form applies."""
-        from . import fastpath
-        from .position import solve_inputs_batch
+        from ..backends import compiled
+        from ..position import solve_inputs_batch
 
         values = np.asarray(values, dtype=float)
         if self.closed:
-            return fastpath.closed_form_poses(self.mech, values, self.branch)
+            return compiled.closed_form_poses(self.mech, values, self.branch)
         sol = solve_inputs_batch(self.mech, {n: values[..., i] for i, n in enumerate(self.mech.inputs)})
         axes = np.where(sol.success[..., None, None], sol.axes, np.nan)
         return axes, None
 
     def pose(self, values: FloatArray) -> FloatArray | None:
         """The pose (J, 3) for one input vector, or None where not assembled."""
-        from .position import solve_pose
+        from ..position import solve_pose
 
         values = np.asarray(values, dtype=float)
         if self.closed:
@@ -763,7 +763,7 @@ def _fold_between(mech: Mechanism, poser: Poser, base: FloatArray, index: int, a
 
                 return _brent(disc, a, b, float(da[d]), float(db[d]))
         return None
-    from .position import solve_pose
+    from ..position import solve_pose
 
     target = b if a_assembled else a
     sol = solve_pose(mech, {n: float(_along(base, index, target)[i]) for i, n in enumerate(mech.inputs)})

@@ -1,0 +1,1 @@
+"""Executors of the batched singularity analysis: the NumPy reference and the compiled one."""

@@ -1,0 +1,1 @@
+"""Kinematics of one pose: the loop equations (velocity), instant poles, singularities."""

@@ -1,0 +1,3 @@
+"""Batched sweeps and singularity maps over the input space, exact singular poses."""
+
+from .core import *
