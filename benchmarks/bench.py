@@ -2,12 +2,12 @@
 
 Run: ``python benchmarks/bench.py [--quick]``; writes ``benchmarks/RESULTS.md``.
 
-* Full batched analysis (:func:`spherikin.sweep.analyze_poses`: ratio, every measure,
+* Full batched analysis (:func:`spherikin.sweeps.analyze_poses`: ratio, every measure,
   the rank truth, types) of the four-bar over poses of a full crank turn (closed-form
   poses of its assembly mode) and of the 3-RRR over poses around its file pose (any set
   of joint axes is a pose; the 3-RRR has no closed form, so the poses of the benchmark
   are not those of a continuation).
-* The 1000 x 1000 map of the 5R (:func:`spherikin.sweep.run`): closed-form poses and the
+* The 1000 x 1000 map of the 5R (:func:`spherikin.sweeps.run`): closed-form poses and the
   analysis of every grid point (the map's variables), then also the traced curves.
 * The per-pose baseline: a Python loop that solves each four-bar pose with SciPy
   (``scipy.optimize.fsolve`` on the loop closure, from the previous pose) and takes an
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import fsolve
 
-from spherikin import sweep as sw
+from spherikin import sweeps as sw
 from spherikin.backends import compiled
 from spherikin.geometry import rotation_matrix
 from spherikin.kinematics.velocity import loop_equations

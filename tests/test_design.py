@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from spherikin import design as dz
+from spherikin import designs as dz
 from spherikin.cli import main
 from spherikin.spec import builtin_names, load_mechanism
 from test_sweep import four_bar_dead_centres
@@ -139,7 +139,7 @@ def test_design_needs_a_parameter_and_a_range_containing_zero(capsys):
 
 
 def test_parameter_angles_are_bounded():
-    from spherikin.design import parse_parameter
+    from spherikin.designs import parse_parameter
     from spherikin.errors import InputError
     from spherikin.spec import load_mechanism
 

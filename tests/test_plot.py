@@ -342,7 +342,7 @@ def test_report_bad_arguments(tmp_path):
 
 # ---------------------------------------------------------------------- datasets of the sweep and map commands
 def test_plot_of_real_sweep_and_map_datasets(tmp_path, capsys):
-    pytest.importorskip("spherikin.sweep")
+    pytest.importorskip("spherikin.sweeps")
     sweep_nc, map_nc = tmp_path / "s.nc", tmp_path / "m.nc"
     assert main(["sweep", "four-bar", "--input", "A=-180:180:2", "--out", str(sweep_nc), "--no-progress"]) == 0
     assert main(["map", "5r", "--input", "A1=-180:180:10", "--input", "A2=-180:180:10", "--out", str(map_nc),

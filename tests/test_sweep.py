@@ -17,7 +17,7 @@ import pytest
 import xarray as xr
 
 from randmech import random_five_bar, random_four_bar, random_stephenson, random_watt
-from spherikin import sweep as sw
+from spherikin import sweeps as sw
 from spherikin.backends import compiled
 from spherikin.cli import main
 from spherikin.families import five_r, four_bar

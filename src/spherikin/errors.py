@@ -1,9 +1,17 @@
-"""Exceptions of spherikin: one root, specific subclasses.
+"""Exceptions of spherikin: one root, specific subclasses, with structured fields.
 
-The bad-input errors also subclass :class:`ValueError`.
+The bad-input errors also subclass :class:`ValueError`. Every error carries what went
+wrong as fields (which argument, which item of it, what value, why), so that a caller
+can word it for its own users: the command line turns ``argument`` into a flag name
+(:mod:`spherikin.cli`), the library's own message names the Python argument.
 """
 
 from __future__ import annotations
+
+from typing import Any
+
+#: ``value`` of an :class:`InputError` that names no value.
+NO_VALUE: Any = None
 
 
 class SpherikinError(Exception):
@@ -49,7 +57,52 @@ class GeometryError(SpherikinError, ValueError):
 
 
 class InputError(SpherikinError, ValueError):
-    """A command-line or API argument is invalid (bad ``--input`` syntax, unknown joint)."""
+    """An argument of a library call is invalid.
+
+    Parameters
+    ----------
+    reason : str
+        What was expected and what was got, in words that name no command-line flag.
+    argument : str or None
+        The argument at fault, by its Python name (``"branch"``, ``"ranges"``,
+        ``"parameters"``, ``"out"``, ``"tol"``, a family's dimension ``"crank"``, ...).
+    key : str or None
+        Which item of it (an input's or a joint's name), where the argument is a mapping
+        or a list.
+    value : object, optional
+        The value given, where the message quotes it (``repr`` is shown).
+
+    Examples
+    --------
+    >>> str(InputError("expected a mode from 0 to 1, got 5", "branch"))
+    'branch: expected a mode from 0 to 1, got 5'
+    >>> str(InputError("not an input joint", "ranges", key="Q"))
+    "ranges['Q']: not an input joint"
+    """
+
+    def __init__(self, reason: str, argument: str | None = None, *, key: str | None = None,
+                 value: Any = NO_VALUE) -> None:
+        self.reason = reason
+        self.argument = argument
+        self.key = key
+        self.value = value
+        super().__init__(self._message())
+
+    def _message(self) -> str:
+        where = self.argument or ""
+        if self.key is not None:
+            where += f"[{self.key!r}]"
+        if self.value is not NO_VALUE:
+            where += f" {self.value!r}" if where else repr(self.value)
+        return f"{where}: {self.reason}" if where else self.reason
+
+    def __reduce__(self) -> Any:
+        return (_rebuild_input_error, (type(self), self.reason, self.argument, self.key, self.value))
+
+
+def _rebuild_input_error(cls: type[InputError], reason: str, argument: str | None, key: str | None,
+                         value: Any) -> InputError:
+    return cls(reason, argument, key=key, value=value)
 
 
 class AssemblyError(SpherikinError):

@@ -13,7 +13,7 @@ same computations run pose by pose in compiled loops (numba), with no temporarie
   labels as :func:`spherikin.position.closed_form_modes`).
 * :func:`analysis_kernel`: ratio, every measure, rank truth, types, for any mechanism
   with the spherical Gruebler count (any topology; the plan is built from the model),
-  and the signed-measure data of :mod:`spherikin.sweep` (W and det([C; E])).
+  and the signed-measure data of :mod:`spherikin.sweeps` (W and det([C; E])).
 
 The null space comes from a Householder QR of C^T; the rank measures, smallest singular
 values of [C; X], from the Gram matrix of [C; X] in the basis of that QR (Householder
@@ -1065,11 +1065,11 @@ def analysis_kernel(mech: Mechanism, axes: FloatArray, tol: float) -> tuple[dict
     Returns
     -------
     results : dict of ndarray, shape (N,)
-        As :func:`spherikin.sweep.analyze_poses` (without ``assembled``).
+        As :func:`spherikin.sweeps.analyze_poses` (without ``assembled``).
     w : ndarray, shape (N, 3, n)
-        Output velocities of the sub-mechanism motions (:func:`spherikin.sweep.output_velocities`).
+        Output velocities of the sub-mechanism motions (:func:`spherikin.sweeps.output_velocities`).
     f_ii : ndarray, shape (N,)
-        det([C; E]) (:func:`spherikin.sweep.type_ii_measure`).
+        det([C; E]) (:func:`spherikin.sweeps.type_ii_measure`).
     certified : ndarray of bool, shape (N,)
         False where the caller must recompute the pose with the NumPy kernel (the
         other entries of that pose are then undefined).

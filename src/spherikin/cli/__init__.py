@@ -17,7 +17,7 @@ from . import analyze as _analyze  # noqa: F401  (registers commands)
 from . import plot as _plot  # noqa: F401  (registers plot, report, new)
 from . import position as _position  # noqa: F401  (registers trace, modes)
 from . import sweep as _sweep  # noqa: F401  (registers sweep, map, design)
-from ._app import app, err_console
+from ._app import app, err_console, flag_message
 
 __all__ = ["app", "main"]
 
@@ -58,10 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     # messages quote file contents (names, paths): escape them so that rich never reads
     # them as markup, and never wrap them (a wrapped path cannot be copied)
     except AssemblyError as exc:
-        err_console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False, soft_wrap=True)
+        err_console.print(f"[red]error:[/red] {escape(flag_message(exc))}", highlight=False, soft_wrap=True)
         return EXIT_UNREACHABLE
     except SpherikinError as exc:
-        err_console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False, soft_wrap=True)
+        err_console.print(f"[red]error:[/red] {escape(flag_message(exc))}", highlight=False, soft_wrap=True)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         err_console.print("interrupted")

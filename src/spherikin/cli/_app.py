@@ -34,6 +34,37 @@ MECH_HELP = "A mechanism file (YAML or JSON) or the name of a built-in (see `sph
 MAX_INPUT_DEG = 36_000.0
 
 
+#: The command-line flag of each library argument named by an :class:`InputError`
+#: (``argument``); an argument not listed is shown as ``--`` and its name with dashes.
+FLAGS = {
+    "ranges": "--input",
+    "inputs": "--input",
+    "values": "--input",
+    "held": "--hold",
+    "parameters": "--param",
+    "dimensions": "--dim",
+    "submechanism": "--submechanism",
+    "data": "--data",
+}
+
+
+def flag_message(exc: Exception) -> str:
+    """The message of a library error in the command line's words.
+
+    An :class:`InputError` names the library argument at fault (``argument``), the item
+    of it (``key``) and the value; here the argument becomes its flag, e.g.
+    ``ranges['A']: ...`` becomes ``--input A: ...``. Other errors keep their message.
+    """
+    if not isinstance(exc, InputError) or exc.argument is None:
+        return str(exc)
+    flag = FLAGS.get(exc.argument, "--" + exc.argument.replace("_", "-"))
+    if exc.key is not None:
+        flag += f" {exc.key}"
+    if exc.value is not None:
+        flag += f" {exc.value!r}"
+    return f"{flag}: {exc.reason}"
+
+
 def load(mech: str) -> Mechanism:
     """Load a mechanism file or built-in; errors propagate as SpecError (exit 2)."""
     return load_mechanism(mech)

@@ -1,5 +1,5 @@
-"""`spherikin sweep`, `map` and `design`: parse, call :mod:`spherikin.sweep` and
-:mod:`spherikin.design`, show progress and a summary table."""
+"""`spherikin sweep`, `map` and `design`: parse, call :mod:`spherikin.sweeps` and
+:mod:`spherikin.designs`, show progress and a summary table."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from .. import design as dz
-from .. import sweep as sw
+from .. import designs as dz
+from .. import sweeps as sw
 from ..errors import InputError
 from ..model import Mechanism
 from ._app import (

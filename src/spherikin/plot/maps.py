@@ -1,6 +1,6 @@
 """Map and sweep figures from the Dataset of ``spherikin map`` and ``spherikin sweep``.
 
-The Dataset layout (see :mod:`spherikin.sweep`):
+The Dataset layout (see :mod:`spherikin.sweeps`):
 
 * dims: the swept input joint names (e.g. ``A1``, ``A2``), coordinates in degrees;
 * ``ratio`` (NaN where undefined), ``type`` (int8: 0 none, 1 I, 2 II, 3 III, -1 not

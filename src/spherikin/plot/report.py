@@ -384,7 +384,7 @@ def load_data(data: str | Path) -> Any:
 
 
 def sweep_along(mech: Mechanism, span: tuple[float, float], step: float) -> tuple[Any, str]:
-    """A 1-D sweep of the first input over `span` (radians), others held, by :mod:`spherikin.sweep`.
+    """A 1-D sweep of the first input over `span` (radians), others held, by :mod:`spherikin.sweeps`.
 
     Returns
     -------
@@ -394,13 +394,13 @@ def sweep_along(mech: Mechanism, span: tuple[float, float], step: float) -> tupl
         Why there is no dataset.
     """
     try:
-        from .. import sweep
+        from .. import sweeps
     except ImportError as exc:
         return None, f"no sweep ({exc})"
     a, b = (math.degrees(v) for v in span)
     try:
-        spec = sweep.SweepSpec(axes=(sweep.Axis(mech.inputs[0], min(a, b), max(a, b), math.degrees(step)),))
-        return sweep.run(mech, spec), ""
+        spec = sweeps.SweepSpec(axes=(sweeps.Axis(mech.inputs[0], min(a, b), max(a, b), math.degrees(step)),))
+        return sweeps.run(mech, spec), ""
     except SpherikinError as exc:
         return None, f"the sweep failed: {exc}"
 
@@ -572,7 +572,7 @@ def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = Non
     data : str or Path, optional
         A NetCDF dataset of ``spherikin sweep`` / ``map`` whose figure and located
         singular poses are included. Without it, a sweep of the first input over `span`
-        is computed (where :mod:`spherikin.sweep` is available and `sweep` is true).
+        is computed (where :mod:`spherikin.sweeps` is available and `sweep` is true).
     frames : int
         Number of slider steps over `span`.
     span : (float, float)

@@ -8,7 +8,7 @@ changes the arcs of the links that carry it: every grid point is a design.
 
 For each design and each input X (the other inputs held at the file's pose), the input
 is swept over ``-180:180`` degrees (or the range given) from the design's file pose on
-its closed-form branch (:mod:`spherikin.sweep`), every singularity crossed and every
+its closed-form branch (:mod:`spherikin.sweeps`), every singularity crossed and every
 dead centre is located to 1e-12 rad, and the singularity-free interval containing the
 file's pose (offset 0) is recorded: ``free_lower_X``, ``free_upper_X`` (degrees; the
 sweep's end where nothing bounds it), ``free_range_X``, the types that bound it
@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from .errors import InputError, SpherikinError
 from .kinematics.singularity import TOL
 from .model import Mechanism
-from .sweep import Axis, Poser, ResumeError, locate_1d, open_dataset, write_dataset
+from .sweeps import Axis, Poser, ResumeError, locate_1d, open_dataset, write_dataset
 
 FloatArray = NDArray[np.float64]
 
