@@ -43,6 +43,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from spherikin.model import Mechanism
+from spherikin.spec import mechanism_from_dict
 
 __all__ = [
     "KINDS",
@@ -312,7 +313,7 @@ def _random(rng: np.random.Generator, kind: str, shuffle: bool, sliders: bool) -
     slider_flags = [bool(s) for s in rng.random(n_joints) < 0.3] if sliders else None
     at = random_unit_vectors(rng, n_joints) if sliders else None
     data = mechanism_dict(topology, axes, sliders=slider_flags, at=at, **choices)
-    return Mechanism.from_dict(data, source=f"random {kind}")
+    return mechanism_from_dict(data, source=f"random {kind}")
 
 
 def random_four_bar(rng: np.random.Generator, *, shuffle: bool = True, sliders: bool = True) -> Mechanism:
@@ -511,7 +512,7 @@ def mechanisms(
     slider_flags = draw(st.lists(st.booleans(), min_size=n_joints, max_size=n_joints)) if sliders else None
     at = np.array([draw(unit_vectors()) for _ in range(n_joints)]) if sliders else None
     data = mechanism_dict(topology, axes, sliders=slider_flags, at=at, **choices)
-    return Mechanism.from_dict(data, source=f"random {kind}")
+    return mechanism_from_dict(data, source=f"random {kind}")
 
 
 # ---------------------------------------------------------------------- JSON checks

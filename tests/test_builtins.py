@@ -25,7 +25,15 @@ from spherikin.kinematics.velocity import (
     velocity_analysis,
 )
 from spherikin.model import Mechanism
-from spherikin.spec import builtin_names, builtin_text, load_file, load_mechanism, load_text
+from spherikin.spec import (
+    builtin_names,
+    builtin_text,
+    load_file,
+    load_mechanism,
+    load_text,
+    mechanism_as_dict,
+    mechanism_from_dict,
+)
 
 DATA = Path(__file__).parent / "data"
 
@@ -79,9 +87,9 @@ def test_the_built_ins_are_the_expected_ones():
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_loads_validates_and_round_trips(name):
     mech = load_mechanism(name)
-    assert Mechanism.from_dict(mech.as_dict()) == mech
-    assert load_text(yaml.safe_dump(mech.as_dict()), f"{name}.yaml", ".yaml") == mech
-    assert load_text(json.dumps(mech.as_dict()), f"{name}.json", ".json") == mech
+    assert mechanism_from_dict(mechanism_as_dict(mech)) == mech
+    assert load_text(yaml.safe_dump(mechanism_as_dict(mech)), f"{name}.yaml", ".yaml") == mech
+    assert load_text(json.dumps(mechanism_as_dict(mech)), f"{name}.json", ".json") == mech
     # the text of the file itself parses to the same mechanism
     assert load_text(builtin_text(name), name, ".yaml") == mech
 
@@ -383,4 +391,4 @@ def test_with_axes_carries_slider_points(name):
     for j in moved.joints:
         if j.at is not None:
             assert abs(np.dot(j.at, j.axis)) < 1e-12
-    assert Mechanism.from_dict(moved.as_dict()) == moved
+    assert mechanism_from_dict(mechanism_as_dict(moved)) == moved

@@ -20,7 +20,7 @@ from randmech import random_mechanism, reference_velocities
 from spherikin import geometry
 from spherikin.cli import main
 from spherikin.model import Mechanism
-from spherikin.spec import builtin_names, builtin_text, load_mechanism
+from spherikin.spec import builtin_names, builtin_text, load_mechanism, mechanism_as_dict
 
 
 def _no_constants(name: str) -> Any:
@@ -45,10 +45,12 @@ def _analyze_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict[str, A
 
 def _check_json(data: dict[str, Any], mech: Mechanism) -> None:
     """DESIGN.md's fields, checked against the file and an independent velocity analysis."""
-    assert {"name", "dof", "pose", "poles"} <= set(data)
+    assert {"name", "dof", "instantaneous_dof", "pose", "poles"} <= set(data)
     assert data["name"] == mech.name
     ref = reference_velocities(mech)
-    assert data["dof"] == ref.dof  # the instantaneous dof: J minus the rank of the constraints
+    # dof is the mobility (spherical Gruebler), counted here from the file
+    assert data["dof"] == 3 * (len(mech.links) - 1) - 2 * len(mech.joints)
+    assert data["instantaneous_dof"] == ref.dof  # J minus the rank of the constraints
     # pose: every joint, unit, the sense as written in the file
     assert list(data["pose"]) == [j.name for j in mech.joints]
     for joint in mech.joints:
@@ -101,7 +103,7 @@ def test_analyze_json_of_a_users_file(tmp_path: Path, capsys: pytest.CaptureFixt
         mech = random_mechanism(rng)
         suffix = ".json" if k % 2 else ".yaml"
         path = tmp_path / f"mine{k}{suffix}"
-        data = mech.as_dict()
+        data = mechanism_as_dict(mech)
         path.write_text(json.dumps(data) if suffix == ".json" else yaml.safe_dump(data), encoding="utf-8")
         out = _analyze_json(capsys, str(path))
         _check_json(out, mech)
@@ -111,7 +113,7 @@ def test_analyze_json_keeps_the_sense_of_each_axis(tmp_path: Path, capsys: pytes
     """`pose` keeps each axis's direction as written; poles go to the positive shell."""
     text = builtin_text("four-bar")
     mech = load_mechanism("four-bar")
-    data = mech.as_dict()
+    data = mechanism_as_dict(mech)
     for joint in data["joints"]:
         joint["axis"] = [-3.0 * c for c in joint["axis"]]  # flipped and scaled
     path = tmp_path / "flipped.yaml"

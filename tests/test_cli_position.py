@@ -22,7 +22,7 @@ from spherikin.analysis import analyze_pose
 from spherikin.cli import main
 from spherikin.model import Mechanism
 from spherikin.position import closed_form_modes, solve_inputs
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
 
 deg = math.radians
 ARCS = {"ground": deg(60), "crank": deg(20), "coupler": deg(50), "rocker": deg(45)}
@@ -46,7 +46,7 @@ def crank_rocker(tmp_path: Path) -> str:
 def rocker_driven(tmp_path: Path) -> tuple[str, Mechanism]:
     data = families.four_bar(**ARCS, input_angle=deg(30))
     data["inputs"] = [{"joint": "D"}]
-    return write(tmp_path, data, "rocker-driven"), Mechanism.from_dict(data)
+    return write(tmp_path, data, "rocker-driven"), mechanism_from_dict(data)
 
 
 def rocker_limit(mech: Mechanism) -> float:

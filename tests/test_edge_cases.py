@@ -38,6 +38,7 @@ from spherikin.analysis import analyze_pose
 from spherikin.cli import main
 from spherikin.model import Mechanism
 from spherikin.position import solve_pose
+from spherikin.spec import mechanism_as_dict, mechanism_from_dict
 
 FOUR_BAR: dict[str, Any] = four_bar_file("edge four-bar")
 GENERIC = {name: np.array(j["axis"]) / np.linalg.norm(j["axis"]) for name, j in
@@ -50,7 +51,7 @@ def four_bar(**axes: Sequence[float]) -> Mechanism:
     for joint in data["joints"]:
         if joint["name"] in axes:
             joint["axis"] = [float(c) for c in axes[joint["name"]]]
-    return Mechanism.from_dict(data, source="edge case")
+    return mechanism_from_dict(data, source="edge case")
 
 
 # ---------------------------------------------------------------------- independent truth
@@ -164,7 +165,7 @@ def analyze_cli(mech_or_path: str | Path, capsys: pytest.CaptureFixture[str], *e
 
 
 def write(mech: Mechanism, path: Path) -> Path:
-    path.write_text(yaml.safe_dump(mech.as_dict(), sort_keys=False), encoding="utf-8")
+    path.write_text(yaml.safe_dump(mechanism_as_dict(mech), sort_keys=False), encoding="utf-8")
     return path
 
 
@@ -175,7 +176,7 @@ def check_against_truth(mech: Mechanism, data: dict[str, Any], ratio_rtol: float
         assert data["ratio"] is None, data["ratio"]
     elif data["ratio"] is None:
         # flagged: an instantaneous dof above the mobility (idle motions), no ratio given
-        assert data["dof"] > data["gruebler_dof"], (data["ratio"], truth)
+        assert data["instantaneous_dof"] > data["dof"], (data["ratio"], truth)
     else:
         assert data["ratio"] == pytest.approx(truth.ratio, rel=ratio_rtol, abs=1e-12)
     return truth
@@ -240,7 +241,7 @@ def test_zero_arc_coupler_has_no_ratio_and_says_why() -> None:
     the pole conditions give III and the note names the disagreement with the rank truth."""
     data = analyze_pose(four_bar(C=B)).as_dict()
     assert data["ratio"] is None
-    assert data["dof"] == 1
+    assert data["instantaneous_dof"] == 1 and data["dof"] == 1
     sing = data["singularity"]
     assert sing["type"] == "none" and sing["paper_type"] == "III" and sing["note"]
 
@@ -263,7 +264,7 @@ def test_all_joints_on_one_great_circle(normal: list[float], tmp_path: Path, cap
     data = analyze_pose(mech).as_dict()
     check_result(data)
     check_against_truth(mech, data)
-    assert data["dof"] == 2
+    assert data["instantaneous_dof"] == 2 and data["dof"] == 1
     assert data["ratio"] is None
     assert data["singularity"]["type"] == "III"
     secondary = {tuple(sorted(p["links"])): p for p in data["poles"] if not p["primary"]}
@@ -342,7 +343,7 @@ def _rocker_driven() -> Mechanism:
             joint["links"] = ["ground", "rocker"]
     data["inputs"] = [{"joint": "D"}]
     data["output"] = {"link": "crank", "reference": "ground"}
-    return Mechanism.from_dict(data, source="rocker-driven four-bar")
+    return mechanism_from_dict(data, source="rocker-driven four-bar")
 
 
 def _dead_centre(mech: Mechanism) -> tuple[float, np.ndarray]:
@@ -470,7 +471,7 @@ def test_axes_with_x_exactly_zero(tmp_path: Path, capsys: pytest.CaptureFixture[
         assert all(math.copysign(1.0, c) > 0 for c in point if c == 0.0)  # +0.0, never -0.0
     assert data["pose"]["A"] == [0.0, 0.0, -1.0] and data["pose"]["D"] == [0.0, -1.0, 0.0]
     path = tmp_path / "x0.json"
-    path.write_text(json.dumps(mech.as_dict()), encoding="utf-8")
+    path.write_text(json.dumps(mechanism_as_dict(mech)), encoding="utf-8")
     status, cli, _ = analyze_cli(path, capsys)
     assert status == 0
     assert {tuple(sorted(p["links"])): p["point"] for p in cli["poles"] if p["primary"]} == primary
@@ -502,7 +503,7 @@ DIRECTIONS = [np.array(v, dtype=float) / np.linalg.norm(v) for v in (
 def test_degenerate_poses_are_right_or_flagged(kind: str, data: st.DataObject) -> None:
     topology = TOPOLOGIES[kind]
     axes = np.array([data.draw(st.sampled_from(DIRECTIONS)) for _ in topology.joints])
-    mech = Mechanism.from_dict(mechanism_dict(topology, axes), source=f"degenerate {kind}")
+    mech = mechanism_from_dict(mechanism_dict(topology, axes), source=f"degenerate {kind}")
     result = analyze_pose(mech).as_dict()
     check_result(result)
     truth = independent_truth(mech)

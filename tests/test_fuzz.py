@@ -35,7 +35,7 @@ from spherikin.analysis import analyze_pose
 from spherikin.cli import main
 from spherikin.errors import SpherikinError
 from spherikin.model import Mechanism
-from spherikin.spec import builtin_names, load_text, mechanism_from_dict
+from spherikin.spec import builtin_names, load_text, mechanism_as_dict, mechanism_from_dict
 
 FUZZ = settings(deadline=None, suppress_health_check=list(HealthCheck), database=None)
 
@@ -96,7 +96,7 @@ def check_valid_mechanism(mech: Mechanism, analyse: bool = True) -> None:
     axes = mech.axes
     assert np.all(np.isfinite(axes))
     np.testing.assert_allclose(np.linalg.norm(axes, axis=-1), 1.0, atol=1e-14)
-    assert mechanism_from_dict(copy.deepcopy(mech.as_dict())) == mech
+    assert mechanism_from_dict(copy.deepcopy(mechanism_as_dict(mech))) == mech
     if analyse:
         try:
             data = analyze_pose(mech).as_dict()

@@ -20,6 +20,7 @@ from spherikin.cli import main
 from spherikin.kinematics.singularity import analyze_multi_dof
 from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
+from spherikin.spec import mechanism_as_dict, mechanism_from_dict
 
 
 def five_bar() -> Mechanism:
@@ -40,7 +41,7 @@ def three_leg(kind: str = "revolute") -> Mechanism:
 
 def _mech(links, joints, inputs, output, types=None) -> Mechanism:
     types = types or {}
-    return Mechanism.from_dict(
+    return mechanism_from_dict(
         {
             "spherikin": 1,
             "frame": links[0],
@@ -255,7 +256,7 @@ def test_analyze_json_of_singular_pose_files(tmp_path, capsys):
     for kind, axes in (("none", [a1, a2, b1, c, b2]), ("I", [a1, a2, b1, on_circle(a1, b1, 1.7), b2]),
                        ("II", [a1, a2, b1, on_circle(b2, b1, 1.1), b2])):
         path = tmp_path / f"five-{kind}.json"
-        path.write_text(json.dumps(mech.with_axes(np.array(axes)).as_dict()))
+        path.write_text(json.dumps(mechanism_as_dict(mech.with_axes(np.array(axes)))))
         assert main(["analyze", str(path), "--json"]) == 0
         data = json.loads(capsys.readouterr().out)
         assert data["singularity"]["type"] == kind
@@ -281,15 +282,15 @@ def test_point_output_gets_the_rank_truth_and_a_statement(tmp_path, capsys):
     rank truth is given, for the point's velocity: II where links 3 and 4 are aligned, I where
     links 1 and 3 are aligned."""
     rng = np.random.default_rng(3)
-    data = five_bar().as_dict()
+    data = mechanism_as_dict(five_bar())
     data["output"]["point"] = "C"
-    mech = Mechanism.from_dict(data)
+    mech = mechanism_from_dict(data)
     a1, a2, b1, b2, c = geometry.normalize(rng.normal(size=(5, 3)))
     for kind, axes in (("none", [a1, a2, b1, c, b2]), ("I", [a1, a2, b1, on_circle(a1, b1, 1.7), b2]),
                        ("II", [a1, a2, b1, on_circle(b2, b1, 1.1), b2])):
         axes = np.array(axes)
         path = tmp_path / f"point-{kind}.json"
-        path.write_text(json.dumps(mech.with_axes(axes).as_dict()))
+        path.write_text(json.dumps(mechanism_as_dict(mech.with_axes(axes))))
         assert main(["analyze", str(path), "--json"]) == 0
         out = json.loads(capsys.readouterr().out)
         sing = out["singularity"]
@@ -309,13 +310,13 @@ def test_point_output_gets_the_rank_truth_and_a_statement(tmp_path, capsys):
 def test_point_output_must_be_a_joint_of_the_output_link():
     from spherikin.errors import SpecError
 
-    data = five_bar().as_dict()
+    data = mechanism_as_dict(five_bar())
     data["output"]["point"] = "A1"
     with pytest.raises(SpecError, match=r"output\.point: joint 'A1' is not on the output link '4'"):
-        Mechanism.from_dict(data)
+        mechanism_from_dict(data)
     data["output"]["point"] = "nope"
     with pytest.raises(SpecError, match=r"output\.point: unknown joint 'nope'"):
-        Mechanism.from_dict(data)
+        mechanism_from_dict(data)
 
 
 # ---------------------------------------------------------------------- built-ins reached with --input
@@ -407,7 +408,7 @@ def test_builtin_type_ii_at_the_located_dead_centre(name, tmp_path, capsys):
     path = tmp_path / "dead.yaml"
     import yaml
 
-    path.write_text(yaml.safe_dump(mech.with_axes(dead.axes).as_dict()))
+    path.write_text(yaml.safe_dump(mechanism_as_dict(mech.with_axes(dead.axes))))
     assert main(["analyze", str(path), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["singularity"]["type"] == "II" == truth(mech, dead.axes)

@@ -16,7 +16,7 @@ from spherikin import families
 from spherikin.cli import main
 from spherikin.errors import InputError
 from spherikin.model import Mechanism
-from spherikin.spec import load_file
+from spherikin.spec import load_file, mechanism_as_dict, mechanism_from_dict
 
 TOL = 1e-12
 
@@ -89,11 +89,11 @@ def test_written_file_round_trips(tmp_path):
     assert main(["new", "four-bar", "--ground", "60", "--crank", "20", "--coupler", "70", "--rocker", "50",
                  "--input-angle", "90", "--out", str(out)]) == 0
     mech = load_file(out)
-    again = Mechanism.from_dict(mech.as_dict())
+    again = mechanism_from_dict(mechanism_as_dict(mech))
     assert again == mech
     data = families.four_bar(*(math.radians(v) for v in (60, 20, 70, 50, 90)))
     # the text form keeps every float exactly
-    direct = Mechanism.from_dict(data)
+    direct = mechanism_from_dict(data)
     np.testing.assert_array_equal(direct.axes, mech.axes)
     js = tmp_path / "fb.json"
     js.write_text(families.dump_text(data, ".json"))
@@ -168,7 +168,7 @@ def test_slider_crank_arcs_and_guide(tmp_path):
         assert abs(arc(mech, "C", "D") - math.radians(radius)) < TOL
         # the block's drawing point is the pin C, on the guide circle
         np.testing.assert_allclose(d.at, mech.joints[mech.joint_index["C"]].axis, atol=1e-15)
-        assert Mechanism.from_dict(mech.as_dict()) == mech
+        assert mechanism_from_dict(mechanism_as_dict(mech)) == mech
         done += 1
 
 

@@ -24,7 +24,7 @@ from spherikin.errors import InputError
 from spherikin.plot import dataset_figure, plane_figure, sphere_figure, write_figure
 from spherikin.plot._mpl import DPI, FIGSIZE, save
 from spherikin.plot.scene import arc_points, build_scene, circle_points, kennedy_circles
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
 
 EXPECTED_SHAPE = (round(FIGSIZE[1] * DPI), round(FIGSIZE[0] * DPI))
 
@@ -137,9 +137,8 @@ def test_slider_block_point_follows_its_link():
     sliders = [n for n in builtin_names() if any(j.type == "slider" for j in load_mechanism(n).joints)]
     if not sliders:
         from spherikin.families import slider_crank
-        from spherikin.model import Mechanism
 
-        mech = Mechanism.from_dict(slider_crank(*(math.radians(v) for v in (60, 30, 75, 40))))
+        mech = mechanism_from_dict(slider_crank(*(math.radians(v) for v in (60, 30, 75, 40))))
     else:
         mech = load_mechanism(sliders[0])
     rng = np.random.default_rng(9)

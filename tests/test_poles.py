@@ -27,6 +27,7 @@ from randmech import (
 from spherikin import geometry
 from spherikin.kinematics.poles import instant_poles, kennedy_poles, mechanism_kennedy_plan
 from spherikin.model import Mechanism
+from spherikin.spec import mechanism_from_dict
 
 ONE_DOF = ("four-bar", "watt", "stephenson")
 SEED = 2011
@@ -167,7 +168,7 @@ PALETTE = [
 def test_poles_consistent_at_degenerate_poses(kind: str, data: st.DataObject) -> None:
     topology = TOPOLOGIES[kind]
     axes = np.array([data.draw(st.sampled_from(PALETTE)) for _ in topology.joints])
-    mech = Mechanism.from_dict(mechanism_dict(topology, axes))
+    mech = mechanism_from_dict(mechanism_dict(topology, axes))
     _check_consistent_at_any_pose(mech)
     if kind == "5r":
         _check_consistent_at_any_pose(mech, (data.draw(st.sampled_from([j[0] for j in topology.joints])),))
@@ -207,7 +208,7 @@ def test_poles_do_not_depend_on_frame_file_order_or_joint_types(kind: str, data:
     seed = data.draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
     axes = random_unit_vectors(rng, len(topology.joints))
-    plain = Mechanism.from_dict(mechanism_dict(topology, axes))
+    plain = mechanism_from_dict(mechanism_dict(topology, axes))
     assume(reference_velocities(plain).is_generic(MIN_CONDITION))
     n_joints = len(topology.joints)
     choices = {
@@ -222,7 +223,7 @@ def test_poles_do_not_depend_on_frame_file_order_or_joint_types(kind: str, data:
                      max_size=topology.dof, unique=True)
         ),
     }
-    other = Mechanism.from_dict(mechanism_dict(topology, axes, **choices))
+    other = mechanism_from_dict(mechanism_dict(topology, axes, **choices))
     p1, p2 = instant_poles(plain), instant_poles(other)
     for pole in p1.poles:
         twin = p2.get(*pole.links)
@@ -252,7 +253,7 @@ def test_kennedy_poles_batched_equals_looped(kind: str) -> None:
 
 # ---------------------------------------------------------------------- degenerate poses
 def _four_bar(axes: np.ndarray) -> Mechanism:
-    return Mechanism.from_dict(mechanism_dict(TOPOLOGIES["four-bar"], axes))
+    return mechanism_from_dict(mechanism_dict(TOPOLOGIES["four-bar"], axes))
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -385,7 +386,7 @@ def test_indeterminate_eight_bar_poles_come_from_the_velocity_analysis() -> None
     rng = np.random.default_rng(SEED)
     used = 0
     for _ in range(20):
-        mech = Mechanism.from_dict(mechanism_dict(topology, random_unit_vectors(rng, 10)))
+        mech = mechanism_from_dict(mechanism_dict(topology, random_unit_vectors(rng, 10)))
         ref = reference_velocities(mech)
         assert ref.dof == 1
         if not ref.is_generic(MIN_CONDITION):

@@ -39,7 +39,7 @@ from spherikin.position import (
     solve_pose,
     trace_path,
 )
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
 
 deg = math.radians
 
@@ -62,7 +62,7 @@ def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
 def four_bar(branch: int = 1, theta: float = THETA0, input_joint: str = "A") -> Mechanism:
     data = families.four_bar(**CRANK_ROCKER, input_angle=theta, branch=branch)
     data["inputs"] = [{"joint": input_joint}]
-    return Mechanism.from_dict(data)
+    return mechanism_from_dict(data)
 
 
 def family_poses(kind: str, values: dict[str, float]) -> list[np.ndarray]:
@@ -79,7 +79,7 @@ def family_poses(kind: str, values: dict[str, float]) -> list[np.ndarray]:
                                        input_angle2=FIVE_R_INPUTS[1] - values["A2"], branch=branch)
         except InputError:
             continue
-        out.append(Mechanism.from_dict(data).axes)
+        out.append(mechanism_from_dict(data).axes)
     return out
 
 
@@ -87,8 +87,8 @@ def family_mechanism(kind: str, branch: int = 1) -> Mechanism:
     if kind == "four-bar":
         return four_bar(branch)
     if kind == "slider-crank":
-        return Mechanism.from_dict(families.slider_crank(**SLIDER, input_angle=THETA0, branch=branch))
-    return Mechanism.from_dict(families.five_r(**FIVE_R, input_angle1=FIVE_R_INPUTS[0],
+        return mechanism_from_dict(families.slider_crank(**SLIDER, input_angle=THETA0, branch=branch))
+    return mechanism_from_dict(families.five_r(**FIVE_R, input_angle1=FIVE_R_INPUTS[0],
                                                input_angle2=FIVE_R_INPUTS[1], branch=branch))
 
 
@@ -265,7 +265,7 @@ def test_path_past_the_dead_centre_and_back_stays_on_its_branch() -> None:
 def test_crank_of_a_non_grashof_four_bar_stops_where_coupler_and_rocker_align() -> None:
     data = families.four_bar(ground=deg(60), crank=deg(40), coupler=deg(30), rocker=deg(35),
                              input_angle=deg(20), branch=1)
-    mech = Mechanism.from_dict(data)
+    mech = mechanism_from_dict(data)
     sol = solve_pose(mech, {"A": deg(300)})
     assert not sol.success and sol.dead_centre is not None
     dc = sol.dead_centre
@@ -329,7 +329,7 @@ def test_symmetric_5r_stops_at_the_branch_point_where_b1_meets_b2() -> None:
 def test_agile_eye_paths_stop_where_the_platform_axes_meet_the_base_axes() -> None:
     """The Agile Eye's self-motion sheet (every C_i along A_i) crosses the branch: the
     located branch point has the platform axes on the base axes, and batch = loop."""
-    mech = Mechanism.from_dict(families.agile_eye())
+    mech = mechanism_from_dict(families.agile_eye())
     values = {"A1": -1.2158683728249804, "A2": -0.8115983363493793, "A3": 1.1950288291475673}
     sol = solve_pose(mech, values)
     dc = sol.dead_centre
@@ -375,7 +375,7 @@ def test_batch_equals_looped_solves() -> None:
 def test_batch_equals_looped_solves_without_a_single_dyad() -> None:
     """The vectorised numeric continuation (no closed-form shortcut): six-bars, 3-RRR."""
     rng = np.random.default_rng(17)
-    mechs = [randmech.random_watt(rng), randmech.random_stephenson(rng), Mechanism.from_dict(families.agile_eye())]
+    mechs = [randmech.random_watt(rng), randmech.random_stephenson(rng), mechanism_from_dict(families.agile_eye())]
     for mech in mechs:
         values = {name: rng.uniform(-1.5, 1.5, 10) for name in mech.inputs}
         batch = solve_inputs_batch(mech, values)
@@ -431,7 +431,7 @@ def _agile_eye_conditions(mech: Mechanism, values: dict[str, float], pose: np.nd
 
 
 def test_agile_eye_has_eight_real_assembly_modes() -> None:
-    mech = Mechanism.from_dict(families.agile_eye())
+    mech = mechanism_from_dict(families.agile_eye())
     assert dyad_plan(mech) is None
     rng = np.random.default_rng(5)
     for _ in range(3):
@@ -487,8 +487,8 @@ def test_dyad_plan_is_decided_by_topology_not_by_name() -> None:
         assert dyad_plan(randmech.random_watt(rng)) is not None
     data = families.four_bar(**CRANK_ROCKER, input_angle=THETA0)
     data["name"] = "3-rrr"  # a misleading name changes nothing
-    assert dyad_plan(Mechanism.from_dict(data)) is not None
-    assert dyad_plan(Mechanism.from_dict(families.agile_eye(name="four-bar"))) is None
+    assert dyad_plan(mechanism_from_dict(data)) is not None
+    assert dyad_plan(mechanism_from_dict(families.agile_eye(name="four-bar"))) is None
 
 
 def test_circle_intersection_is_at_the_arcs_on_the_requested_side() -> None:
@@ -518,7 +518,7 @@ def test_bad_inputs_raise_input_errors() -> None:
     with pytest.raises(InputError, match="one-dimensional"):
         trace_path(mech, {"A": np.zeros((2, 2))})
     with pytest.raises(InputError, match="closed form does not apply"):
-        find_assembly_modes(Mechanism.from_dict(families.agile_eye()), {}, method="closed form")
+        find_assembly_modes(mechanism_from_dict(families.agile_eye()), {}, method="closed form")
 
 
 def test_no_motion_returns_the_file_pose_and_modes_include_it() -> None:

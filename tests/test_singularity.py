@@ -22,13 +22,13 @@ from spherikin import geometry
 from spherikin.kinematics.singularity import analyze_single_dof, single_dof_kernel
 from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
 
 # ---------------------------------------------------------------------- test mechanisms
 
 
 def _mech(links, joints, output, inputs=("J0",)) -> Mechanism:
-    return Mechanism.from_dict(
+    return mechanism_from_dict(
         {
             "spherikin": 1,
             "frame": links[0],

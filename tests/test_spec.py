@@ -26,7 +26,15 @@ from spherikin import families
 from spherikin.cli import main
 from spherikin.errors import SpecError, SpherikinError
 from spherikin.model import Mechanism
-from spherikin.spec import builtin_names, builtin_text, load_file, load_mechanism, load_text
+from spherikin.spec import (
+    builtin_names,
+    builtin_text,
+    load_file,
+    load_mechanism,
+    load_text,
+    mechanism_as_dict,
+    mechanism_from_dict,
+)
 
 BASE: dict[str, Any] = four_bar_file("test four-bar")
 
@@ -373,7 +381,7 @@ def test_yaml_exponent_floats_without_a_dot_are_numbers(tmp_path: Path) -> None:
 
 
 def load_mechanism_from(data: dict[str, Any]) -> Mechanism:
-    return Mechanism.from_dict(copy.deepcopy(data), source="test")
+    return mechanism_from_dict(copy.deepcopy(data), source="test")
 
 
 def test_byte_order_mark_is_accepted(tmp_path: Path) -> None:
@@ -403,9 +411,9 @@ def test_json_and_yaml_give_the_same_mechanism(tmp_path: Path) -> None:
 
 def test_source_defaults_when_not_given() -> None:
     with pytest.raises(SpecError, match=r"^<mechanism>: frame: unknown link 'x'"):
-        Mechanism.from_dict(_edit(_set("frame", "x")))
+        mechanism_from_dict(_edit(_set("frame", "x")))
     with pytest.raises(SpecError, match=r"^<mechanism>: expected a mapping at the top level, got a list$"):
-        Mechanism.from_dict([1, 2])  # type: ignore[arg-type]
+        mechanism_from_dict([1, 2])  # type: ignore[arg-type]
 
 
 def test_spec_error_message_attributes_and_pickling() -> None:
@@ -441,13 +449,13 @@ def test_with_axes_validates() -> None:
 
 # ---------------------------------------------------------------------- round trips
 def _round_trips(mech: Mechanism) -> None:
-    data = mech.as_dict()
-    assert Mechanism.from_dict(copy.deepcopy(data)) == mech
-    assert Mechanism.from_dict(copy.deepcopy(data)).as_dict() == data
+    data = mechanism_as_dict(mech)
+    assert mechanism_from_dict(copy.deepcopy(data)) == mech
+    assert mechanism_as_dict(mechanism_from_dict(copy.deepcopy(data))) == data
     via_yaml = load_text(yaml.safe_dump(data, sort_keys=False), "rt.yaml", ".yaml")
     via_json = load_text(json.dumps(data), "rt.json", ".json")
     assert via_yaml == mech and via_json == mech
-    assert via_yaml.as_dict() == data and via_json.as_dict() == data
+    assert mechanism_as_dict(via_yaml) == data and mechanism_as_dict(via_json) == data
     assert via_yaml.description == mech.description and via_yaml.name == mech.name
     for suffix in (".yaml", ".json"):  # the layout `spherikin new` writes
         assert load_text(families.dump_text(data, suffix), f"rt{suffix}", suffix) == mech
@@ -480,7 +488,7 @@ def test_round_trip_with_non_unit_axes(seed: int) -> None:
     rng = np.random.default_rng(seed)
     topology = TOPOLOGIES["watt"]
     axes = random_unit_vectors(rng, 7) * rng.uniform(1e-6, 1e6, size=(7, 1))
-    mech = Mechanism.from_dict(mechanism_dict(topology, axes))
+    mech = mechanism_from_dict(mechanism_dict(topology, axes))
     np.testing.assert_allclose(np.linalg.norm(mech.axes, axis=1), 1.0, atol=1e-15)
     np.testing.assert_allclose(np.cross(mech.axes, axes), 0.0, atol=1e-9 * np.abs(axes).max())
     _round_trips(mech)
@@ -519,11 +527,11 @@ def test_fuzz_mutated_fields_give_a_mechanism_or_one_clean_error(field: tuple, v
     else:
         target[field[-1]] = value
     try:
-        mech = Mechanism.from_dict(data, source="fuzz.yaml")
+        mech = mechanism_from_dict(data, source="fuzz.yaml")
     except SpecError as err:
         assert str(err).startswith("fuzz.yaml: ") and "\n" not in str(err)
         return
-    assert Mechanism.from_dict(mech.as_dict()) == mech
+    assert mechanism_from_dict(mechanism_as_dict(mech)) == mech
 
 
 @given(st.integers(0, len(BASE_YAML)), st.text(max_size=6), st.sampled_from([".yaml", ".json"]))

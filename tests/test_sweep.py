@@ -25,7 +25,7 @@ from spherikin.geometry import rotation_matrix
 from spherikin.kinematics.singularity import analyze_multi_dof, analyze_single_dof
 from spherikin.model import Mechanism
 from spherikin.position import closed_form_modes
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
 
 DEG = math.pi / 180
 
@@ -229,7 +229,7 @@ def test_four_bar_singular_poses_equal_closed_form():
 def test_non_grashof_four_bar_dead_centres_equal_closed_form():
     """A four-bar whose crank cannot turn: its input range ends at type II dead centres
     (coupler and rocker aligned), type I poses inside."""
-    mech = Mechanism.from_dict(four_bar(40 * DEG, 60 * DEG, 35 * DEG, 50 * DEG, 10 * DEG))
+    mech = mechanism_from_dict(four_bar(40 * DEG, 60 * DEG, 35 * DEG, 50 * DEG, 10 * DEG))
     truth = four_bar_dead_centres(mech)
     ds = sw.run(mech, sw.spec_from_ranges({"A": (-180, 180, 2)}))
     assert not bool(ds["assembled"].values.all())
@@ -253,7 +253,7 @@ def test_non_grashof_four_bar_dead_centres_equal_closed_form():
 
 # ---------------------------------------------------------------------- 5R curves
 def test_5r_map_curves_where_the_closed_conditions_say():
-    mech = Mechanism.from_dict(five_r(35 * DEG, 45 * DEG, 60 * DEG, 60 * DEG, 45 * DEG, 30 * DEG, 150 * DEG))
+    mech = mechanism_from_dict(five_r(35 * DEG, 45 * DEG, 60 * DEG, 60 * DEG, 45 * DEG, 30 * DEG, 150 * DEG))
     ds = sw.run(mech, sw.spec_from_ranges({"A1": (-180, 180, 6), "A2": (-180, 180, 6)}), curve_step=0.03)
     j = {jn.name: np.array(jn.axis) for jn in mech.joints}
     # B1: proximal1-distal1, C: distal1-distal2 (the output), B2: distal2-proximal2

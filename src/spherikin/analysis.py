@@ -24,9 +24,9 @@ class PoseAnalysis:
     mechanism : Mechanism
         At the analysed pose.
     dof : int
-        Instantaneous dof (J minus the rank of the loop equations).
-    gruebler_dof : int
-        Spherical Gruebler mobility.
+        The mobility: spherical Gruebler, 3 (L - 1) - 2 J.
+    instantaneous_dof : int
+        J minus the rank of the loop equations at the pose.
     poles : InstantPoles
     extra : dict
         Further JSON fields from later analyses (``ratio``, ``singularity``, ...).
@@ -34,7 +34,7 @@ class PoseAnalysis:
 
     mechanism: Mechanism
     dof: int
-    gruebler_dof: int
+    instantaneous_dof: int
     poles: InstantPoles
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -44,7 +44,7 @@ class PoseAnalysis:
         out: dict[str, Any] = {
             "name": mech.name,
             "dof": self.dof,
-            "gruebler_dof": self.gruebler_dof,
+            "instantaneous_dof": self.instantaneous_dof,
             "pose": {j.name: [float(c) for c in j.axis] for j in mech.joints},
             "poles": self.poles.as_list(),
         }
@@ -97,4 +97,4 @@ def analyze_pose(mech: Mechanism, axes: np.ndarray | None = None, tol: float = 1
         extra["ratio"] = None
         extra["singularity"] = multi.singularity.as_dict()
         extra["submechanisms"] = [submechanism_dict(mech, sub) for sub in multi.submechanisms]
-    return PoseAnalysis(mech, va.dof, mech.gruebler_dof, poles, extra)
+    return PoseAnalysis(mech, mech.gruebler_dof, va.dof, poles, extra)

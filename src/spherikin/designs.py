@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from .errors import InputError, SpherikinError
 from .kinematics.singularity import TOL
 from .model import Mechanism
+from .spec import mechanism_as_dict, mechanism_from_dict
 from .sweeps import Axis, Poser, ResumeError, locate_1d, open_dataset, write_dataset
 
 FloatArray = NDArray[np.float64]
@@ -69,7 +70,7 @@ class DesignSpec:
 
     def as_json(self, mech: Mechanism) -> str:
         return json.dumps({
-            "mechanism": mech.as_dict(),
+            "mechanism": mechanism_as_dict(mech),
             "parameters": [[p.joint, p.kind, p.axis.start, p.axis.stop, p.axis.step] for p in self.parameters],
             "inputs": [[a.name, a.start, a.stop, a.step] for a in self.inputs],
             "tol": self.tol,
@@ -199,7 +200,7 @@ def evaluate_designs(mech_dict: dict[str, Any], spec_json: str, indices: Sequenc
     list of dict
         One per index: ``index``, ``valid`` and, per input X, ``<field>_X``.
     """
-    mech = Mechanism.from_dict(mech_dict)
+    mech = mechanism_from_dict(mech_dict)
     spec = _spec_from_json(mech, spec_json)
     grids = [p.axis.degrees for p in spec.parameters]
     out = []
@@ -343,7 +344,7 @@ def run_design(
     chunks = [todo[s:s + max(1, chunk)] for s in range(0, len(todo), max(1, chunk))]
     n_chunks_total = math.ceil(total / max(1, chunk))
     done = n_chunks_total - len(chunks)
-    mech_dict = mech.as_dict()
+    mech_dict = mechanism_as_dict(mech)
     text = spec.as_json(mech)
     last = time.monotonic()
 

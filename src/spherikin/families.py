@@ -15,8 +15,8 @@ A-B, right-handed about A (the joint angle convention of the file format).
 Examples
 --------
 >>> import math
->>> from spherikin.model import Mechanism
->>> mech = Mechanism.from_dict(four_bar(*(math.radians(d) for d in (60, 20, 70, 50, 90))))
+>>> from spherikin.spec import mechanism_from_dict
+>>> mech = mechanism_from_dict(four_bar(*(math.radians(d) for d in (60, 20, 70, 50, 90))))
 >>> mech.links
 ('ground', 'crank', 'coupler', 'rocker')
 """

@@ -7,9 +7,10 @@ and return result objects.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
-from functools import cached_property
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from types import MappingProxyType
 from typing import Literal
 
 import numpy as np
@@ -99,7 +100,10 @@ class Topology:
         to link l (sign: +1 when crossed from ``links[0]`` to ``links[1]``), else 0, so
         that the angular velocity of link l is ``sum_j path_matrix[l, j] * thetadot_j * u_j``.
     loop_matrix : ndarray, shape (n_loops, J)
-        Signs s_j of the loop equations ``sum_j s_j thetadot_j u_j = 0`` (NOTES.md).
+        Signs s_j of the loop equations ``sum_j s_j thetadot_j u_j = 0``.
+    carrier : ndarray of int, shape (J,)
+        The link that carries each joint's axis in a walk from the frame: the link on the
+        frame's side of a tree joint, ``links[0]`` of a chord.
     """
 
     joint_links: NDArray[np.int_]
@@ -107,13 +111,17 @@ class Topology:
     chords: tuple[int, ...]
     path_matrix: NDArray[np.float64]
     loop_matrix: NDArray[np.float64]
+    carrier: NDArray[np.int_]
 
 
 @dataclass(frozen=True)
 class Mechanism:
     """An immutable spherical mechanism at a pose.
 
-    Build one with :func:`spherikin.spec.load_mechanism` or :meth:`from_dict`.
+    Build one with :func:`spherikin.load_mechanism` (a file or a built-in) or
+    :func:`spherikin.mechanism_from_dict`; :func:`spherikin.mechanism_as_dict` gives its
+    file form. The model is a value: equal mechanisms compare and hash equal, and every
+    structure derived from it (:attr:`topology`, the analysis plans) is a function of it.
 
     Attributes
     ----------
@@ -134,28 +142,8 @@ class Mechanism:
     inputs: tuple[str, ...]
     output: Output
     description: str = ""
-    _cache: dict[str, object] = field(default_factory=dict, compare=False, repr=False, hash=False)
 
-    # ------------------------------------------------------------------ construction
-    @classmethod
-    def from_dict(cls, data: dict, source: str | None = None) -> Mechanism:
-        """Validate a parsed mechanism file (see ``DESIGN.md``) and build the model.
-
-        Raises
-        ------
-        SpecError
-            Naming the field path and the reason.
-        """
-        from .spec import mechanism_from_dict
-
-        return mechanism_from_dict(data, source)
-
-    def as_dict(self) -> dict:
-        """The file form (``spherikin: 1`` schema); ``from_dict(as_dict())`` round-trips."""
-        from .spec import mechanism_as_dict
-
-        return mechanism_as_dict(self)
-
+    # ------------------------------------------------------------------ poses
     def with_axes(self, axes: NDArray[np.float64]) -> Mechanism:
         """The same mechanism at another pose.
 
@@ -186,7 +174,7 @@ class Mechanism:
                 raise SpecError(f"expected a finite non-zero axis, got {a.tolist()}", f"axes[{k}]")
         joints = tuple(replace(j, axis=unit_tuple(a)) for j, a in zip(self.joints, axes))
         joints = tuple(self._carried_at(j, axes) for j in joints)
-        return replace(self, joints=joints, _cache=self._cache)
+        return replace(self, joints=joints)
 
     def _carried_at(self, joint: Joint, axes: NDArray[np.float64]) -> Joint:
         """A slider's drawing point `at`, carried by its block (``links[1]``) to the new pose.
@@ -209,15 +197,15 @@ class Mechanism:
         return replace(joint, at=unit_tuple(at))
 
     # ------------------------------------------------------------------ lookups
-    @cached_property
-    def link_index(self) -> dict[str, int]:
-        """Link name -> index in :attr:`links`."""
-        return {name: k for k, name in enumerate(self.links)}
+    @property
+    def link_index(self) -> Mapping[str, int]:
+        """Link name -> index in :attr:`links` (read-only)."""
+        return _index(self.links)
 
-    @cached_property
-    def joint_index(self) -> dict[str, int]:
-        """Joint name -> index in :attr:`joints`."""
-        return {j.name: k for k, j in enumerate(self.joints)}
+    @property
+    def joint_index(self) -> Mapping[str, int]:
+        """Joint name -> index in :attr:`joints` (read-only)."""
+        return _index(tuple(j.name for j in self.joints))
 
     @property
     def axes(self) -> NDArray[np.float64]:
@@ -235,23 +223,49 @@ class Mechanism:
         return 3 * (len(self.links) - 1) - 2 * len(self.joints)
 
     @property
+    def structure(self) -> tuple[str, tuple[str, ...], tuple[tuple[str, str], ...], tuple[int, ...]]:
+        """The pose-independent key of the topology: frame, links, each joint's links, and
+        the inputs' joint indices."""
+        return (self.frame, self.links, tuple(j.links for j in self.joints), self.input_indices)
+
+    @property
     def topology(self) -> Topology:
-        """Spanning tree, chords, path and loop matrices (cached; pose-independent)."""
-        topo = self._cache.get("topology")
-        if topo is None:
-            topo = build_topology(self)
-            self._cache["topology"] = topo
-        return topo  # type: ignore[return-value]
+        """Spanning tree, chords, path and loop matrices (pose-independent).
+
+        Built once per :attr:`structure`: every pose of a mechanism shares it.
+        """
+        return build_topology(*self.structure)
 
 
-def build_topology(mech: Mechanism) -> Topology:
+@lru_cache(maxsize=1024)
+def _index(names: tuple[str, ...]) -> Mapping[str, int]:
+    return MappingProxyType({name: k for k, name in enumerate(names)})
+
+
+@lru_cache(maxsize=256)
+def build_topology(frame: str, links: tuple[str, ...], joint_links: tuple[tuple[str, str], ...],
+                   inputs: tuple[int, ...] = ()) -> Topology:
     """Spanning tree of the link graph (input joints first) and its independent loops.
 
-    Works for any topology: each joint outside the tree closes one loop.
+    Works for any topology: each joint outside the tree closes one loop. The result is
+    shared by every pose of a mechanism: its arrays are read-only.
+
+    Parameters
+    ----------
+    frame : str
+    links : tuple of str
+    joint_links : tuple of (str, str)
+        Each joint's ``links``, in joint order.
+    inputs : tuple of int
+        Joint indices of the inputs (they enter the tree first).
+
+    Returns
+    -------
+    Topology
     """
-    n_links, n_joints = len(mech.links), len(mech.joints)
-    jl = np.array([[mech.link_index[a], mech.link_index[b]] for a, b in (j.links for j in mech.joints)])
-    jl = jl.reshape(n_joints, 2)
+    link_index = {name: k for k, name in enumerate(links)}
+    n_links, n_joints = len(links), len(joint_links)
+    jl = np.array([[link_index[a], link_index[b]] for a, b in joint_links], dtype=np.int64).reshape(n_joints, 2)
     parent = list(range(n_links))
 
     def find(x: int) -> int:
@@ -260,8 +274,8 @@ def build_topology(mech: Mechanism) -> Topology:
             x = parent[x]
         return x
 
-    inputs = set(mech.input_indices)
-    order = sorted(range(n_joints), key=lambda j: (j not in inputs, j))
+    input_set = set(inputs)
+    order = sorted(range(n_joints), key=lambda j: (j not in input_set, j))
     tree: list[int] = []
     for j in order:
         ra, rb = find(int(jl[j, 0])), find(int(jl[j, 1]))
@@ -270,13 +284,15 @@ def build_topology(mech: Mechanism) -> Topology:
             tree.append(j)
     chords = tuple(j for j in range(n_joints) if j not in set(tree))
 
-    # Paths from the frame by breadth-first search over tree joints.
-    frame = mech.link_index[mech.frame]
+    # Paths from the frame by breadth-first search over tree joints; the carrier of a
+    # tree joint is the link on the frame's side of it, that of a chord its links[0].
+    root = link_index[frame]
     path = np.zeros((n_links, n_joints))
-    seen = {frame}
-    queue = [frame]
+    carrier = jl[:, 0].copy()
+    seen = {root}
+    queue = [root]
     adjacency: dict[int, list[tuple[int, int, float]]] = {k: [] for k in range(n_links)}
-    for j in tree:
+    for j in sorted(tree):
         a, b = int(jl[j, 0]), int(jl[j, 1])
         adjacency[a].append((j, b, +1.0))
         adjacency[b].append((j, a, -1.0))
@@ -287,6 +303,7 @@ def build_topology(mech: Mechanism) -> Topology:
                 seen.add(there)
                 path[there] = path[here]
                 path[there, j] = sign
+                carrier[j] = here
                 queue.append(there)
     loops = np.zeros((len(chords), n_joints))
     for k, c in enumerate(chords):
@@ -294,4 +311,6 @@ def build_topology(mech: Mechanism) -> Topology:
         # omega_b - omega_a - thetadot_c u_c = 0
         loops[k] = path[b] - path[a]
         loops[k, c] -= 1.0
-    return Topology(jl, tuple(sorted(tree)), chords, path, loops)
+    for arr in (jl, path, loops, carrier):
+        arr.flags.writeable = False
+    return Topology(jl, tuple(sorted(tree)), chords, path, loops, carrier)

@@ -28,6 +28,7 @@ it to rounding everywhere. Without numba installed everything falls back to NumP
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from itertools import combinations, product
 from typing import Any
 
@@ -94,11 +95,9 @@ def file_mode(mech: Mechanism) -> int | None:
     return None if modes is None else modes.file_mode
 
 
+@lru_cache(maxsize=64)
 def _dyad_tables(mech: Mechanism) -> tuple[Any, ...]:
     """Index tables of the dyad plan for the compiled closed form (cached)."""
-    key = "fastpath.dyad_tables"
-    if key in mech._cache:
-        return mech._cache[key]  # type: ignore[return-value]
     plan = dyad_plan(mech)
     assert plan is not None
     jl = mech.topology.joint_links
@@ -134,9 +133,7 @@ def _dyad_tables(mech: Mechanism) -> tuple[Any, ...]:
                     seen.add(far)
                     carrier[t] = here
                     queue.append(far)
-    tables = (body, inner, inner_sign, dyads, carrier, len(plan.roots))
-    mech._cache[key] = tables
-    return tables
+    return (body, inner, inner_sign, dyads, carrier, len(plan.roots))
 
 
 @_njit(inline="always")
@@ -349,11 +346,9 @@ def _plan_sub(mech: Mechanism, input_joint: str, locked: list[str]) -> dict[str,
     }
 
 
+@lru_cache(maxsize=64)
 def _analysis_tables(mech: Mechanism) -> tuple[Any, ...] | None:
     """Static tables of the compiled kernel; None where it does not apply (cached)."""
-    key = "fastpath.analysis_tables"
-    if key in mech._cache:
-        return mech._cache[key]  # type: ignore[return-value]
     tables = None
     n_in = len(mech.inputs)
     topo = mech.topology
@@ -391,7 +386,6 @@ def _analysis_tables(mech: Mechanism) -> tuple[Any, ...] | None:
                   np.array(mech.input_indices, dtype=np.int64), o, k,
                   np.array(list(combinations(range(n_in), 2)) or [(0, 0)], dtype=np.int64).reshape(-1, 2),
                   np.array(list(combinations(range(n_in), 3)) or [(0, 0, 0)], dtype=np.int64).reshape(-1, 3))
-    mech._cache[key] = tables
     return tables
 
 

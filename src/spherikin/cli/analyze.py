@@ -67,7 +67,7 @@ def analyze_command(
 def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
     mech = result.mechanism
     console.print(f"[bold]{escape(data['name'] or 'mechanism')}[/bold]: {len(mech.links)} links, {len(mech.joints)} joints, "
-                  f"dof {data['dof']} (Gruebler {data['gruebler_dof']})")
+                  f"dof {data['dof']} (instantaneous {data['instantaneous_dof']})")
     pose = Table(title="pose (unit joint axes, frame coordinates)")
     for col in ("joint", "type", "links", "axis"):
         pose.add_column(col, no_wrap=True)

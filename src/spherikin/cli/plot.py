@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
+from ..spec import mechanism_from_dict
 from ._app import MECH_HELP, app, console, load, parse_input_values
 
 
@@ -151,7 +152,6 @@ def new_command(
     """Write a mechanism file from a family and its dimensions (arcs and angles in degrees)."""
     from spherikin import families
 
-    from ..model import Mechanism
     from ..spec import load_file
 
     options = {
@@ -202,7 +202,7 @@ def new_command(
         p, d, b, c = need("proximal", "distal", "base_cone", "platform_cone", optional=("platform_twist",))
         data = families.three_rrr(p, d, b, c, rad.get("platform_twist", math.pi / 3), branch=branch, name=name)
 
-    Mechanism.from_dict(data, source=f"{family} family")  # validate before writing
+    mechanism_from_dict(data, source=f"{family} family")  # validate before writing
     text = families.dump_text(data, suffix)
     try:
         out.write_text(text, encoding="utf-8")

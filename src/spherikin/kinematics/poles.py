@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
@@ -259,37 +260,42 @@ class InstantPoles:
         return [p.as_dict() for p in self.poles]
 
 
-def rigid_classes(mech: Mechanism, locked: Sequence[str] = ()) -> list[int]:
+def rigid_classes(links: Sequence[str], joint_links: Sequence[tuple[str, str]],
+                  locked: Sequence[int] = ()) -> list[int]:
     """Class index of each link when `locked` joints weld their two links into one body."""
-    parent = list(range(len(mech.links)))
+    index = {name: k for k, name in enumerate(links)}
+    parent = list(range(len(links)))
 
     def find(x: int) -> int:
         while parent[x] != x:
             x = parent[x]
         return x
 
-    for name in locked:
-        a, b = (mech.link_index[n] for n in mech.joints[mech.joint_index[name]].links)
+    for j in locked:
+        a, b = (index[n] for n in joint_links[j])
         ra, rb = find(a), find(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
-    roots = sorted({find(k) for k in range(len(mech.links))})
-    return [roots.index(find(k)) for k in range(len(mech.links))]
+    roots = sorted({find(k) for k in range(len(links))})
+    return [roots.index(find(k)) for k in range(len(links))]
 
 
 def mechanism_kennedy_plan(mech: Mechanism, locked: Sequence[str] = ()) -> tuple[KennedyPlan, list[int]]:
     """Kennedy plan over the rigid bodies of `mech` with `locked` joints welded (cached)."""
-    key = ("kennedy_plan", tuple(sorted(locked)))
-    cached = mech._cache.get(str(key))
-    if cached is None:
-        classes = rigid_classes(mech, locked)
-        pairs = []
-        for j in mech.joints:
-            a, b = (classes[mech.link_index[n]] for n in j.links)
-            pairs.append(None if a == b else (a, b))
-        cached = (kennedy_plan(max(classes) + 1, pairs), classes)
-        mech._cache[str(key)] = cached
-    return cached  # type: ignore[return-value]
+    return _kennedy_plan_of(mech.links, tuple(j.links for j in mech.joints),
+                            tuple(sorted({mech.joint_index[n] for n in locked})))
+
+
+@lru_cache(maxsize=256)
+def _kennedy_plan_of(links: tuple[str, ...], joint_links: tuple[tuple[str, str], ...],
+                     locked: tuple[int, ...]) -> tuple[KennedyPlan, list[int]]:
+    classes = rigid_classes(links, joint_links, locked)
+    pairs = []
+    index = {name: k for k, name in enumerate(links)}
+    for ab in joint_links:
+        a, b = (classes[index[n]] for n in ab)
+        pairs.append(None if a == b else (a, b))
+    return kennedy_plan(max(classes) + 1, pairs), classes
 
 
 def instant_poles(

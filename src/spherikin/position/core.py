@@ -69,15 +69,15 @@ angle 30): its crank turns fully and comes back to the file's pose.
 
 >>> import math
 >>> from spherikin import families
->>> from spherikin.model import Mechanism
->>> mech = Mechanism.from_dict(families.four_bar(*(math.radians(d) for d in (60, 20, 50, 45, 30))))
+>>> from spherikin.spec import mechanism_from_dict
+>>> mech = mechanism_from_dict(families.four_bar(*(math.radians(d) for d in (60, 20, 50, 45, 30))))
 >>> solve_inputs(mech, {"A": math.radians(30)}).shape
 (4, 3)
 >>> bool(np.allclose(solve_inputs(mech, {"A": 2 * math.pi}), mech.axes))
 True
 >>> data = families.four_bar(*(math.radians(d) for d in (60, 20, 50, 45, 30)))
 >>> data["inputs"] = [{"joint": "D"}]   # drive the rocker instead: it has dead centres
->>> solve_pose(Mechanism.from_dict(data), {"D": math.radians(20)}).reason[:56]
+>>> solve_pose(mechanism_from_dict(data), {"D": math.radians(20)}).reason[:56]
 'input D = 20 deg is beyond the dead centre at 2.08568196'
 """
 
@@ -86,7 +86,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import partial
+from functools import lru_cache, partial
 from itertools import product
 from typing import Any, Literal
 
@@ -503,18 +503,10 @@ def _skew(v: FloatArray) -> FloatArray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+@lru_cache(maxsize=32)
 def _chain(mech: Mechanism) -> _Chain:
-    """The kernel of a mechanism at its pose (cached per pose)."""
-    key = "position.chain:" + mech.axes.tobytes().hex()
-    chain = mech._cache.get(key)
-    if not isinstance(chain, _Chain) or chain.mech.joints != mech.joints:
-        chain = _Chain(mech)
-        stale = [k for k in mech._cache if k.startswith("position.chain:")]
-        if len(stale) > 16:
-            for k in stale:
-                del mech._cache[k]
-        mech._cache[key] = chain
-    return chain
+    """The kernel of a mechanism at its pose (built once per mechanism value)."""
+    return _Chain(mech)
 
 
 # ====================================================================== input handling
@@ -1084,8 +1076,8 @@ def trace_path(
     --------
     >>> import math
     >>> from spherikin import families
-    >>> from spherikin.model import Mechanism
-    >>> mech = Mechanism.from_dict(families.four_bar(*(math.radians(d) for d in (60, 20, 50, 45, 30))))
+    >>> from spherikin.spec import mechanism_from_dict
+    >>> mech = mechanism_from_dict(families.four_bar(*(math.radians(d) for d in (60, 20, 50, 45, 30))))
     >>> result = trace_path(mech, {"A": np.linspace(0, 2 * np.pi, 73)})
     >>> bool(result.reached.all()), result.axes.shape
     (True, (73, 4, 3))
@@ -1556,6 +1548,7 @@ class DyadPlan:
     dyads: tuple[Dyad, ...]
 
 
+@lru_cache(maxsize=64)
 def dyad_plan(mech: Mechanism) -> DyadPlan | None:
     """The dyad decomposition of a mechanism, or None where it has none.
 
@@ -1571,12 +1564,7 @@ def dyad_plan(mech: Mechanism) -> DyadPlan | None:
     -------
     DyadPlan or None
     """
-    cached = mech._cache.get("position.dyad_plan:" + mech.axes.tobytes().hex(), "missing")
-    if cached != "missing":
-        return cached  # type: ignore[return-value]
-    plan = _build_dyad_plan(mech)
-    mech._cache["position.dyad_plan:" + mech.axes.tobytes().hex()] = plan
-    return plan
+    return _build_dyad_plan(mech)
 
 
 def _build_dyad_plan(mech: Mechanism) -> DyadPlan | None:

@@ -85,6 +85,7 @@ from ..kinematics.singularity import (
 )
 from ..kinematics.velocity import loop_equations, padded_svd, selector
 from ..model import Mechanism
+from ..spec import mechanism_as_dict
 
 FloatArray = NDArray[np.float64]
 
@@ -493,7 +494,7 @@ class SweepSpec:
 
     def as_json(self, mech: Mechanism) -> str:
         return json.dumps({
-            "mechanism": mech.as_dict(),
+            "mechanism": mechanism_as_dict(mech),
             "axes": [[a.name, a.start, a.stop, a.step] for a in self.axes],
             "held": {k: float(v) for k, v in sorted(self.held.items())},
             "tol": self.tol,
