@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 from .. import geometry
 from ..model import Mechanism
 from .poles import kennedy_poles, mechanism_kennedy_plan
-from .velocity import link_velocity_map, loop_equations, padded_svd, selector
+from .velocity import constraint_matrix, link_velocity_map, output_map, padded_svd, selector
 
 FloatArray = NDArray[np.float64]
 
@@ -71,40 +71,6 @@ def type_code(type_i: NDArray[np.bool_], type_ii: NDArray[np.bool_]) -> NDArray[
 
 
 # ---------------------------------------------------------------------- rank truth
-def constraint_matrix(mech: Mechanism, axes: FloatArray, locked: Sequence[str] = ()) -> FloatArray:
-    """Loop equations with rows fixing the `locked` joints' rates at zero.
-
-    Returns
-    -------
-    ndarray, shape (..., 3 n_loops + len(locked), J)
-    """
-    m = loop_equations(mech, axes)
-    if locked:
-        rows = np.broadcast_to(selector(mech, locked), (*m.shape[:-2], len(locked), m.shape[-1]))
-        m = np.concatenate([m, rows], axis=-2)
-    return m
-
-
-def output_map(mech: Mechanism, axes: FloatArray) -> FloatArray:
-    """Joint rates -> the output's velocity.
-
-    For an output link: omega_ok, its angular velocity relative to the reference. For an
-    output point (``output.point``, a joint's axis point p on the output link): the point's
-    velocity relative to the reference, omega_ok x p.
-
-    Returns
-    -------
-    ndarray, shape (..., 3, J)
-    """
-    w = link_velocity_map(mech, axes)
-    o, k = mech.link_index[mech.output.link], mech.link_index[mech.output.reference]
-    out = w[..., o, :, :] - w[..., k, :, :]
-    if mech.output.point is not None:
-        p = np.asarray(axes, dtype=float)[..., mech.joint_index[mech.output.point], :]
-        out = -np.einsum("...ab,...bj->...aj", geometry.skew(p), out)
-    return out
-
-
 POINT_OUTPUT_NOTE = (
     "the output is a point (the axis point of joint {joint}), not a link: the instant-pole method "
     "needs an output link whose motion is a rotation about a pole, and cannot be applied (the paper's "

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import geometry
 from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
@@ -177,3 +178,109 @@ def velocity_analysis(
 def instantaneous_dof(mech: Mechanism, axes: FloatArray | None = None, tol: float = RANK_TOL) -> int:
     """J minus the rank of the loop equations at the pose."""
     return velocity_analysis(mech, axes, tol=tol).dof
+
+
+def constraint_matrix(mech: Mechanism, axes: FloatArray, locked: Sequence[str] = ()) -> FloatArray:
+    """Loop equations with rows fixing the `locked` joints' rates at zero.
+
+    Returns
+    -------
+    ndarray, shape (..., 3 n_loops + len(locked), J)
+    """
+    m = loop_equations(mech, axes)
+    if locked:
+        rows = np.broadcast_to(selector(mech, locked), (*m.shape[:-2], len(locked), m.shape[-1]))
+        m = np.concatenate([m, rows], axis=-2)
+    return m
+
+
+def output_map(mech: Mechanism, axes: FloatArray) -> FloatArray:
+    """Joint rates -> the output's velocity.
+
+    For an output link: omega_ok, its angular velocity relative to the reference. For an
+    output point (``output.point``, a joint's axis point p on the output link): the point's
+    velocity relative to the reference, omega_ok x p.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, J)
+    """
+    w = link_velocity_map(mech, axes)
+    o, k = mech.link_index[mech.output.link], mech.link_index[mech.output.reference]
+    out = w[..., o, :, :] - w[..., k, :, :]
+    if mech.output.point is not None:
+        p = np.asarray(axes, dtype=float)[..., mech.joint_index[mech.output.point], :]
+        out = -np.einsum("...ab,...bj->...aj", geometry.skew(p), out)
+    return out
+
+
+def _det(a: FloatArray) -> FloatArray:
+    """Determinants of a stack of square matrices (empty: 1)."""
+    if a.shape[-1] == 0:
+        return np.ones(a.shape[:-2])
+    return np.linalg.det(a)
+
+
+def is_square(mech: Mechanism) -> bool:
+    """Whether [C; E] is square: the loop equations have J - n rows (Gruebler count)."""
+    return 3 * len(mech.topology.chords) + len(mech.inputs) == len(mech.joints)
+
+
+def submotions(mech: Mechanism, axes: FloatArray) -> FloatArray:
+    """The motions x_i of the single-input sub-mechanisms, as cofactor vectors.
+
+    x_i is the cofactor vector of [C; E without row i] ((J - 1) x J for the Gruebler
+    count): ``x_i[j] = det([C; E without row i; e_j])``, continuous in the pose and
+    zero where that sub-mechanism cannot move.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    axes : ndarray, shape (..., J, 3)
+
+    Returns
+    -------
+    ndarray, shape (..., J, n)
+        NaN where [C; E] is not square.
+    """
+    axes = np.asarray(axes, dtype=float)
+    n_j, n_in = axes.shape[-2], len(mech.inputs)
+    batch = axes.shape[:-2]
+    if not is_square(mech):
+        return np.full((*batch, n_j, n_in), np.nan)
+    c = loop_equations(mech, axes)
+    cols = []
+    for i in range(n_in):
+        others = [name for k, name in enumerate(mech.inputs) if k != i]
+        a = np.concatenate([c, np.broadcast_to(selector(mech, others), (*batch, len(others), n_j))], axis=-2)
+        # x = det([A; q]) q with q the unit null vector of A (adjugate column)
+        q = padded_svd(a)[1][..., :, n_j - 1]
+        d = _det(np.concatenate([a, q[..., None, :]], axis=-2))
+        cols.append(d[..., None] * q)
+    return np.stack(cols, axis=-1)
+
+
+def output_velocities(mech: Mechanism, axes: FloatArray) -> FloatArray:
+    """W = Omega [x_1 .. x_n]: the output velocity of each sub-mechanism motion.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, n)
+    """
+    axes = np.asarray(axes, dtype=float)
+    return np.einsum("...aj,...jn->...an", output_map(mech, axes), submotions(mech, axes))
+
+
+def type_ii_measure(mech: Mechanism, axes: FloatArray) -> FloatArray:
+    """f_II = det([C; E]), signed; zero at type II. NaN where [C; E] is not square.
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    axes = np.asarray(axes, dtype=float)
+    if not is_square(mech):
+        return np.full(axes.shape[:-2], np.nan)
+    c = loop_equations(mech, axes)
+    e = np.broadcast_to(selector(mech, mech.inputs), (*c.shape[:-2], len(mech.inputs), c.shape[-1]))
+    return _det(np.concatenate([c, e], axis=-2))

@@ -71,19 +71,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from ..backends import NOT_ASSEMBLED, analyze_poses, measure_names
+from ..backends import pose_velocities as _pose_velocities
 from ..errors import InputError
 from ..kinematics.singularity import (
-    CONDITIONS_1DOF,
-    STATEMENTS_NDOF,
     TOL,
     TYPE_NAMES,
-    multi_dof_kernel,
-    output_map,
-    rank_measures,
-    single_dof_kernel,
-    type_code,
 )
-from ..kinematics.velocity import loop_equations, padded_svd, selector
+from ..kinematics.velocity import _det, is_square, output_velocities, submotions, type_ii_measure
 from ..model import Mechanism
 from ..spec import mechanism_as_dict
 
@@ -93,10 +88,6 @@ FloatArray = NDArray[np.float64]
 LOCATE_XTOL = 1e-14
 #: Conditions listed at a located pose: those whose measure is below this.
 CONDITION_TOL = 1e-6
-#: Poses analysed together (bounds the memory of the batched kernels).
-ANALYSIS_CHUNK = 32768
-#: Type code of a sample that does not assemble.
-NOT_ASSEMBLED = -1
 
 
 class ResumeError(InputError):
@@ -104,231 +95,7 @@ class ResumeError(InputError):
 
 
 # ====================================================================== batched analysis
-def measure_names(mech: Mechanism) -> tuple[str, ...]:
-    """The ``measure_<cond>`` variables of a mechanism's sweeps.
-
-    Returns
-    -------
-    tuple of str
-        1-dof: 8a, 8b, 9a, 9b, rank_I, rank_II; n-dof: 1a, 1b, 2, 3, rank_I, rank_II;
-        a point output: rank_I, rank_II.
-    """
-    if mech.output.point is not None:
-        return ("rank_I", "rank_II")
-    if len(mech.inputs) == 1:
-        return (*CONDITIONS_1DOF, "rank_I", "rank_II")
-    return (*STATEMENTS_NDOF, "rank_I", "rank_II")
-
-
-def _kernel(mech: Mechanism, axes: FloatArray, tol: float) -> dict[str, FloatArray]:
-    """The analysis of assembled poses (N, J, 3): flat result arrays of shape (N,)."""
-    out: dict[str, NDArray[Any]] = {}
-    if mech.output.point is not None:
-        rank_i, rank_ii = rank_measures(mech, axes, mech.inputs, (), tol)
-        code = type_code(rank_i <= tol, rank_ii <= tol)
-        out.update(ratio=np.full(len(axes), np.nan), type=code, paper_type=np.full(len(axes), -1, np.int8),
-                   measure_rank_I=rank_i, measure_rank_II=rank_ii)
-        return out
-    if len(mech.inputs) == 1:
-        k = single_dof_kernel(mech, axes, mech.inputs[0], (), tol)
-        out["ratio"] = k["ratio"]
-        for name in CONDITIONS_1DOF:
-            out[f"measure_{name}"] = k[f"measure_{name}"]
-        applicable = bool(np.all(k["applicable"])) if len(axes) else True
-        out["paper_type"] = k["paper_type"] if applicable else np.full(len(axes), -1, np.int8)
-    else:
-        k = multi_dof_kernel(mech, axes, tol)
-        out["ratio"] = np.full(len(axes), np.nan)
-        for name in STATEMENTS_NDOF:
-            out[f"measure_{name}"] = k[f"measure_{name}"]
-        for name, sub in zip(mech.inputs, k["sub"]):
-            out[f"ratio_{name}"] = sub["ratio"]
-        out["paper_type"] = k["paper_type"]
-    out["measure_rank_I"] = k["rank_I"]
-    out["measure_rank_II"] = k["rank_II"]
-    out["type"] = k["type"]
-    return out
-
-
-def analyze_poses(
-    mech: Mechanism, axes: FloatArray, tol: float = TOL, chunk: int = ANALYSIS_CHUNK, *,
-    engine: str = "auto", signed: bool = False,
-) -> dict[str, NDArray[Any]]:
-    """The batched singularity analysis of an array of poses.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    axes : array_like, shape (..., J, 3)
-        Joint axes; a pose with a NaN component counts as not assembled.
-    tol : float
-        Tolerance of the singularity conditions (dimensionless measures).
-    chunk : int
-        Poses analysed together.
-    engine : {"auto", "compiled", "numpy"}
-        ``"compiled"``: the compiled kernel of :mod:`spherikin.fastpath` (results equal
-        the NumPy kernels' to rounding; poses it cannot certify are recomputed by them);
-        ``"numpy"``: the kernels of :mod:`spherikin.singularity`; ``"auto"``: compiled
-        for batches of at least ``compiled.MIN_BATCH`` poses where it applies.
-    signed : bool
-        Also return ``W`` (..., 3, n) and ``f_II`` (...) of :func:`output_velocities`
-        and :func:`type_ii_measure` (the data of the sign-change tests).
-
-    Returns
-    -------
-    dict of ndarray, each of shape (...)
-        ``ratio`` (1-dof: output rate / input rate, NaN where undefined or for n-dof),
-        ``ratio_<input>`` (n-dof: the ratio of each single-input sub-mechanism),
-        ``measure_<cond>`` for each of :func:`measure_names`, ``type`` and ``paper_type``
-        (int8: 0 none, 1 I, 2 II, 3 III, -1 not assembled; ``paper_type`` is also -1
-        where the pole method does not apply) and ``assembled`` (bool).
-
-    Raises
-    ------
-    InputError
-        For an unknown engine.
-
-    Examples
-    --------
-    >>> from spherikin.spec import load_mechanism
-    >>> mech = load_mechanism("four-bar")
-    >>> out = analyze_poses(mech, mech.axes[None])
-    >>> out["type"].shape, int(out["type"][0])
-    ((1,), 0)
-    """
-    from ..backends import compiled
-
-    if engine not in ("auto", "compiled", "numpy"):
-        raise InputError(f"engine: expected 'auto', 'compiled' or 'numpy', got {engine!r}")
-    axes = np.asarray(axes, dtype=float)
-    batch = axes.shape[:-2]
-    flat = axes.reshape(-1, *axes.shape[-2:])
-    ok = np.all(np.isfinite(flat), axis=(-1, -2))
-    names = ["ratio", *(f"ratio_{n}" for n in mech.inputs if len(mech.inputs) > 1),
-             *(f"measure_{m}" for m in measure_names(mech))]
-    if mech.output.point is not None:
-        names = ["ratio", *(f"measure_{m}" for m in measure_names(mech))]
-    result: dict[str, NDArray[Any]] = {n: np.full(flat.shape[0], np.nan) for n in names}
-    result["type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
-    result["paper_type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
-    n_in = len(mech.inputs)
-    w_all = np.full((flat.shape[0], 3, n_in), np.nan) if signed else None
-    f2_all = np.full(flat.shape[0], np.nan) if signed else None
-    idx = np.nonzero(ok)[0]
-    use_compiled = compiled.available(mech) and (engine == "compiled" or (engine == "auto" and len(idx) >= compiled.MIN_BATCH))
-    step = max(1, chunk) * (16 if use_compiled else 1)
-    for start in range(0, len(idx), step):
-        part = idx[start:start + step]
-        rest = part
-        if use_compiled:
-            k, w, f2, cert = compiled.analysis_kernel(mech, flat[part], tol)
-            good = part[cert]
-            for name, value in k.items():
-                result[name][good] = value[cert]
-            if signed:
-                w_all[good] = w[cert]  # type: ignore[index]
-                f2_all[good] = f2[cert]  # type: ignore[index]
-            rest = part[~cert]
-        if len(rest):
-            with np.errstate(invalid="ignore", divide="ignore"):
-                k = _kernel(mech, flat[rest], tol)
-                for name, value in k.items():
-                    result[name][rest] = value
-                if signed:
-                    w_all[rest] = output_velocities(mech, flat[rest])  # type: ignore[index]
-                    f2_all[rest] = type_ii_measure(mech, flat[rest])  # type: ignore[index]
-    result["assembled"] = ok
-    out = {k: v.reshape(batch) for k, v in result.items()}
-    if signed:
-        out["W"] = w_all.reshape(*batch, 3, n_in)  # type: ignore[union-attr]
-        out["f_II"] = f2_all.reshape(batch)  # type: ignore[union-attr]
-    return out
-
-
 # ====================================================================== signed measures
-def _det(a: FloatArray) -> FloatArray:
-    """Determinants of a stack of square matrices (empty: 1)."""
-    if a.shape[-1] == 0:
-        return np.ones(a.shape[:-2])
-    return np.linalg.det(a)
-
-
-def is_square(mech: Mechanism) -> bool:
-    """Whether [C; E] is square: the loop equations have J - n rows (Gruebler count)."""
-    return 3 * len(mech.topology.chords) + len(mech.inputs) == len(mech.joints)
-
-
-def submotions(mech: Mechanism, axes: FloatArray) -> FloatArray:
-    """The motions x_i of the single-input sub-mechanisms, as cofactor vectors.
-
-    x_i is the cofactor vector of [C; E without row i] ((J - 1) x J for the Gruebler
-    count): ``x_i[j] = det([C; E without row i; e_j])``, continuous in the pose and
-    zero where that sub-mechanism cannot move.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    axes : ndarray, shape (..., J, 3)
-
-    Returns
-    -------
-    ndarray, shape (..., J, n)
-        NaN where [C; E] is not square.
-    """
-    axes = np.asarray(axes, dtype=float)
-    n_j, n_in = axes.shape[-2], len(mech.inputs)
-    batch = axes.shape[:-2]
-    if not is_square(mech):
-        return np.full((*batch, n_j, n_in), np.nan)
-    c = loop_equations(mech, axes)
-    cols = []
-    for i in range(n_in):
-        others = [name for k, name in enumerate(mech.inputs) if k != i]
-        a = np.concatenate([c, np.broadcast_to(selector(mech, others), (*batch, len(others), n_j))], axis=-2)
-        # x = det([A; q]) q with q the unit null vector of A (adjugate column)
-        q = padded_svd(a)[1][..., :, n_j - 1]
-        d = _det(np.concatenate([a, q[..., None, :]], axis=-2))
-        cols.append(d[..., None] * q)
-    return np.stack(cols, axis=-1)
-
-
-def output_velocities(mech: Mechanism, axes: FloatArray) -> FloatArray:
-    """W = Omega [x_1 .. x_n]: the output velocity of each sub-mechanism motion.
-
-    Returns
-    -------
-    ndarray, shape (..., 3, n)
-    """
-    axes = np.asarray(axes, dtype=float)
-    return np.einsum("...aj,...jn->...an", output_map(mech, axes), submotions(mech, axes))
-
-
-def _pose_velocities(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> FloatArray:
-    """output_velocities of one pose (J, 3), by the compiled kernel where it applies."""
-    from ..backends import compiled
-
-    if compiled.available(mech):
-        _k, w, _f2, ok = compiled.analysis_kernel(mech, axes[None], tol)
-        if ok[0]:
-            return w[0]
-    return output_velocities(mech, axes)
-
-
-def type_ii_measure(mech: Mechanism, axes: FloatArray) -> FloatArray:
-    """f_II = det([C; E]), signed; zero at type II. NaN where [C; E] is not square.
-
-    Returns
-    -------
-    ndarray, shape (...)
-    """
-    axes = np.asarray(axes, dtype=float)
-    if not is_square(mech):
-        return np.full(axes.shape[:-2], np.nan)
-    c = loop_equations(mech, axes)
-    e = np.broadcast_to(selector(mech, mech.inputs), (*c.shape[:-2], len(mech.inputs), c.shape[-1]))
-    return _det(np.concatenate([c, e], axis=-2))
-
-
 def type_i_crossing(w_p: FloatArray, w_q: FloatArray) -> FloatArray:
     """g = det(W_p^T W_q): negative where type I lies between poses p and q.
 
@@ -785,7 +552,7 @@ def _describe_singular(mech: Mechanism, poser: Poser, values: FloatArray, kinds:
         ax = None if not np.all(np.isfinite(ax)) else ax
     if ax is not None:
         with np.errstate(invalid="ignore", divide="ignore"):
-            k = _kernel(mech, ax[None], tol)
+            k = analyze_poses(mech, ax[None], tol, engine="numpy")
         held = [m for m in measure_names(mech) if not m.startswith("rank") and float(k[f"measure_{m}"][0]) <= CONDITION_TOL]
         conditions = ",".join(held)
         code = int(k["type"][0])

@@ -1,0 +1,207 @@
+"""The batched singularity analysis of arrays of poses, and the one place a backend is chosen.
+
+Two executors run the same analysis: the NumPy reference (:mod:`spherikin.kinematics`) and
+the compiled kernel (:mod:`spherikin.backends.compiled`, numba). :func:`use_compiled`
+decides which runs; poses the compiled kernel cannot certify are recomputed by the
+reference, so results equal it to rounding.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..kinematics.singularity import (
+    CONDITIONS_1DOF,
+    STATEMENTS_NDOF,
+    TOL,
+    multi_dof_kernel,
+    rank_measures,
+    single_dof_kernel,
+    type_code,
+)
+from ..kinematics.velocity import output_velocities, type_ii_measure
+from ..model import Mechanism
+from . import compiled
+
+FloatArray = NDArray[np.float64]
+
+#: Poses analysed together (bounds the memory of the batched kernels).
+ANALYSIS_CHUNK = 32768
+#: Type code of a sample that does not assemble.
+NOT_ASSEMBLED = -1
+ENGINES = ("auto", "compiled", "numpy")
+
+
+def use_compiled(mech: Mechanism, n_poses: int, engine: str = "auto") -> bool:
+    """Whether the compiled kernel analyses `n_poses` poses of `mech`: the one decision.
+
+    ``engine="numpy"`` never, ``"compiled"`` wherever it applies (numba installed, an
+    output link, the spherical Gruebler count), ``"auto"`` for batches of at least
+    ``compiled.MIN_BATCH`` poses where it applies.
+
+    Raises
+    ------
+    InputError
+        For an unknown engine.
+    """
+    if engine not in ENGINES:
+        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
+    if engine == "numpy" or not compiled.available(mech):
+        return False
+    return engine == "compiled" or n_poses >= compiled.MIN_BATCH
+
+
+def measure_names(mech: Mechanism) -> tuple[str, ...]:
+    """The ``measure_<cond>`` variables of a mechanism's sweeps.
+
+    Returns
+    -------
+    tuple of str
+        1-dof: 8a, 8b, 9a, 9b, rank_I, rank_II; n-dof: 1a, 1b, 2, 3, rank_I, rank_II;
+        a point output: rank_I, rank_II.
+    """
+    if mech.output.point is not None:
+        return ("rank_I", "rank_II")
+    if len(mech.inputs) == 1:
+        return (*CONDITIONS_1DOF, "rank_I", "rank_II")
+    return (*STATEMENTS_NDOF, "rank_I", "rank_II")
+
+
+def _kernel(mech: Mechanism, axes: FloatArray, tol: float) -> dict[str, FloatArray]:
+    """The analysis of assembled poses (N, J, 3): flat result arrays of shape (N,)."""
+    out: dict[str, NDArray[Any]] = {}
+    if mech.output.point is not None:
+        rank_i, rank_ii = rank_measures(mech, axes, mech.inputs, (), tol)
+        code = type_code(rank_i <= tol, rank_ii <= tol)
+        out.update(ratio=np.full(len(axes), np.nan), type=code, paper_type=np.full(len(axes), -1, np.int8),
+                   measure_rank_I=rank_i, measure_rank_II=rank_ii)
+        return out
+    if len(mech.inputs) == 1:
+        k = single_dof_kernel(mech, axes, mech.inputs[0], (), tol)
+        out["ratio"] = k["ratio"]
+        for name in CONDITIONS_1DOF:
+            out[f"measure_{name}"] = k[f"measure_{name}"]
+        applicable = bool(np.all(k["applicable"])) if len(axes) else True
+        out["paper_type"] = k["paper_type"] if applicable else np.full(len(axes), -1, np.int8)
+    else:
+        k = multi_dof_kernel(mech, axes, tol)
+        out["ratio"] = np.full(len(axes), np.nan)
+        for name in STATEMENTS_NDOF:
+            out[f"measure_{name}"] = k[f"measure_{name}"]
+        for name, sub in zip(mech.inputs, k["sub"]):
+            out[f"ratio_{name}"] = sub["ratio"]
+        out["paper_type"] = k["paper_type"]
+    out["measure_rank_I"] = k["rank_I"]
+    out["measure_rank_II"] = k["rank_II"]
+    out["type"] = k["type"]
+    return out
+
+
+def analyze_poses(
+    mech: Mechanism, axes: FloatArray, tol: float = TOL, chunk: int = ANALYSIS_CHUNK, *,
+    engine: str = "auto", signed: bool = False,
+) -> dict[str, NDArray[Any]]:
+    """The batched singularity analysis of an array of poses.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    axes : array_like, shape (..., J, 3)
+        Joint axes; a pose with a NaN component counts as not assembled.
+    tol : float
+        Tolerance of the singularity conditions (dimensionless measures).
+    chunk : int
+        Poses analysed together.
+    engine : {"auto", "compiled", "numpy"}
+        ``"compiled"``: the compiled kernel of :mod:`spherikin.backends.compiled` (results equal
+        the NumPy kernels' to rounding; poses it cannot certify are recomputed by them);
+        ``"numpy"``: the kernels of :mod:`spherikin.kinematics.singularity`; ``"auto"``: compiled
+        for batches of at least ``compiled.MIN_BATCH`` poses where it applies.
+    signed : bool
+        Also return ``W`` (..., 3, n) and ``f_II`` (...) of :func:`~spherikin.kinematics.velocity.output_velocities`
+        and :func:`~spherikin.kinematics.velocity.type_ii_measure` (the data of the sign-change tests).
+
+    Returns
+    -------
+    dict of ndarray, each of shape (...)
+        ``ratio`` (1-dof: output rate / input rate, NaN where undefined or for n-dof),
+        ``ratio_<input>`` (n-dof: the ratio of each single-input sub-mechanism),
+        ``measure_<cond>`` for each of :func:`measure_names`, ``type`` and ``paper_type``
+        (int8: 0 none, 1 I, 2 II, 3 III, -1 not assembled; ``paper_type`` is also -1
+        where the pole method does not apply) and ``assembled`` (bool).
+
+    Raises
+    ------
+    InputError
+        For an unknown engine.
+
+    Examples
+    --------
+    >>> from spherikin.spec import load_mechanism
+    >>> mech = load_mechanism("four-bar")
+    >>> out = analyze_poses(mech, mech.axes[None])
+    >>> out["type"].shape, int(out["type"][0])
+    ((1,), 0)
+    """
+    axes = np.asarray(axes, dtype=float)
+    batch = axes.shape[:-2]
+    flat = axes.reshape(-1, *axes.shape[-2:])
+    ok = np.all(np.isfinite(flat), axis=(-1, -2))
+    names = ["ratio", *(f"ratio_{n}" for n in mech.inputs if len(mech.inputs) > 1),
+             *(f"measure_{m}" for m in measure_names(mech))]
+    if mech.output.point is not None:
+        names = ["ratio", *(f"measure_{m}" for m in measure_names(mech))]
+    result: dict[str, NDArray[Any]] = {n: np.full(flat.shape[0], np.nan) for n in names}
+    result["type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
+    result["paper_type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
+    n_in = len(mech.inputs)
+    w_all = np.full((flat.shape[0], 3, n_in), np.nan) if signed else None
+    f2_all = np.full(flat.shape[0], np.nan) if signed else None
+    idx = np.nonzero(ok)[0]
+    fast = use_compiled(mech, len(idx), engine)
+    step = max(1, chunk) * (16 if fast else 1)
+    for start in range(0, len(idx), step):
+        part = idx[start:start + step]
+        rest = part
+        if fast:
+            k, w, f2, cert = compiled.analysis_kernel(mech, flat[part], tol)
+            good = part[cert]
+            for name, value in k.items():
+                result[name][good] = value[cert]
+            if signed:
+                w_all[good] = w[cert]  # type: ignore[index]
+                f2_all[good] = f2[cert]  # type: ignore[index]
+            rest = part[~cert]
+        if len(rest):
+            with np.errstate(invalid="ignore", divide="ignore"):
+                k = _kernel(mech, flat[rest], tol)
+                for name, value in k.items():
+                    result[name][rest] = value
+                if signed:
+                    w_all[rest] = output_velocities(mech, flat[rest])  # type: ignore[index]
+                    f2_all[rest] = type_ii_measure(mech, flat[rest])  # type: ignore[index]
+    result["assembled"] = ok
+    out = {k: v.reshape(batch) for k, v in result.items()}
+    if signed:
+        out["W"] = w_all.reshape(*batch, 3, n_in)  # type: ignore[union-attr]
+        out["f_II"] = f2_all.reshape(batch)  # type: ignore[union-attr]
+    return out
+
+
+def pose_velocities(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> FloatArray:
+    """:func:`~spherikin.kinematics.velocity.output_velocities` of one pose (J, 3), by the
+    compiled kernel where it applies.
+
+    Returns
+    -------
+    ndarray, shape (3, n)
+    """
+    if use_compiled(mech, 1, "compiled"):
+        _k, w, _f2, ok = compiled.analysis_kernel(mech, axes[None], tol)
+        if ok[0]:
+            return w[0]
+    return output_velocities(mech, axes)
