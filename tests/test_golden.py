@@ -1,0 +1,59 @@
+"""The outputs of ``analyze --json`` stay what they were before the engine's reshaping.
+
+``tests/data/golden/analyze.json`` holds, for every built-in and every mechanism file in
+``tests/data``, the JSON of ``analyze --json`` at the file's pose and at one solved pose
+(every input turned), as written before the internals were reorganised. Every number must
+agree to 1e-12 and everything else exactly, except the dof fields, whose meaning changed
+on purpose: ``dof`` is now the mobility (the former ``gruebler_dof``, dropped), and
+``instantaneous_dof`` is the rank figure (the former ``dof``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from spherikin.cli import main
+from spherikin.spec import builtin_names
+
+DATA = Path(__file__).parent / "data"
+GOLDEN = json.loads((DATA / "golden" / "analyze.json").read_text())
+TOL = 1e-12
+
+
+def _compare(new: Any, old: Any, where: str) -> None:
+    if isinstance(old, dict):
+        assert isinstance(new, dict), where
+        assert sorted(new) == sorted(old), f"{where}: keys {sorted(new)} != {sorted(old)}"
+        for key in old:
+            _compare(new[key], old[key], f"{where}.{key}")
+    elif isinstance(old, list):
+        assert isinstance(new, list) and len(new) == len(old), where
+        for k, (a, b) in enumerate(zip(new, old)):
+            _compare(a, b, f"{where}[{k}]")
+    elif isinstance(old, float) and not isinstance(old, bool):
+        assert isinstance(new, (int, float)) and not isinstance(new, bool), where
+        assert abs(new - old) <= TOL * max(1.0, abs(old)), f"{where}: {new!r} != {old!r}"
+    else:
+        assert new == old, f"{where}: {new!r} != {old!r}"
+
+
+def test_golden_covers_every_builtin_and_data_file() -> None:
+    names = {case.split("@")[0] for case in GOLDEN}
+    assert set(builtin_names()) <= names
+    assert {p.stem for p in DATA.glob("*.yaml")} <= names
+
+
+@pytest.mark.parametrize("case", sorted(GOLDEN))
+def test_analyze_json_unchanged(case: str, capsys: pytest.CaptureFixture[str]) -> None:
+    entry = GOLDEN[case]
+    argv = [a.replace("{data}", str(DATA)) for a in entry["argv"]]
+    assert main(argv) == 0
+    new = json.loads(capsys.readouterr().out)
+    old = dict(entry["json"])
+    assert new.pop("dof") == old.pop("gruebler_dof")
+    assert new.pop("instantaneous_dof") == old.pop("dof")
+    _compare(new, old, case)
