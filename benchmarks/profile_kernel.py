@@ -1,7 +1,7 @@
 """Profile of the NumPy singularity kernel of the four-bar (what bounds its speed).
 
 Run: ``python benchmarks/profile_kernel.py``. Prints the functions taking the most time
-in ``spherikin.kinematics.singularity.single_dof_kernel`` over 100,000 random poses.
+in ``spherikin.backends.reference.single_dof_kernel`` over 100,000 random poses.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from spherikin.kinematics.singularity import single_dof_kernel
+from spherikin.backends.reference import single_dof_kernel
 from spherikin.spec import load_mechanism
 
 

@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from randmech import null_space_type
 from spherikin import geometry
-from spherikin.kinematics.singularity import analyze_single_dof
+from spherikin.analysis import analyze_single_dof
 from spherikin.kinematics.velocity import loop_equations, relative_velocity_map
 from spherikin.position import solve_inputs
 from spherikin.spec import load_mechanism

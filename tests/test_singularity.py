@@ -19,7 +19,8 @@ from scipy.optimize import brentq
 
 from randmech import null_space_type
 from spherikin import geometry
-from spherikin.kinematics.singularity import analyze_single_dof, single_dof_kernel
+from spherikin.analysis import analyze_single_dof
+from spherikin.backends.reference import SubArrays, single_dof_kernel
 from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
 from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
@@ -86,8 +87,8 @@ def velocity_truth(mech: Mechanism, axes: np.ndarray, input_joint: str, locked=(
     return float(np.linalg.norm(omega)), omega, float(thetadot)
 
 
-def all_measures(k: dict, idx=()) -> np.ndarray:
-    return np.array([k[f"measure_{c}"][idx] for c in ("8a", "8b", "9a", "9b")] + [k["rank_I"][idx], k["rank_II"][idx]])
+def all_measures(k: SubArrays, idx=()) -> np.ndarray:
+    return np.array([k.measures[c][idx] for c in ("8a", "8b", "9a", "9b")] + [k.rank_I[idx], k.rank_II[idx]])
 
 
 def builtin_single_dof_cases():
@@ -118,9 +119,9 @@ def test_relation_matches_velocity_analysis_at_random_poses():
             if np.min(all_measures(k, n)) <= 1e-3:
                 continue
             _, omega, thetadot = velocity_truth(mech, axes[n], inp, locked)
-            p_ok = k["P_ok"][n]
+            p_ok = k.P_ok[n]
             truth = float(omega @ p_ok) / thetadot
-            got = k["ratio_poles"][n]
+            got = k.ratio_poles[n]
             err = abs(got - truth) / max(1.0, abs(truth))
             worst = max(worst, err)
             assert err < 1e-9, (mech.name, n, got, truth)
@@ -151,9 +152,12 @@ def test_batched_equals_looped():
     batched = single_dof_kernel(mech, axes, "J0")
     for n in range(40):
         one = single_dof_kernel(mech, axes[n], "J0")
-        for key in ("ratio", "ratio_poles", "a", "b", "rank_I", "rank_II", "measure_8a", "measure_9b", "P_oi"):
-            np.testing.assert_allclose(batched[key][n], one[key], rtol=1e-12, atol=1e-14, equal_nan=True)
-        assert batched["type"][n] == one["type"]
+        for key in ("ratio", "ratio_poles", "a", "b", "rank_I", "rank_II", "P_oi"):
+            np.testing.assert_allclose(getattr(batched, key)[n], getattr(one, key), rtol=1e-12, atol=1e-14,
+                                       equal_nan=True)
+        for cond in ("8a", "9b"):
+            np.testing.assert_allclose(batched.measures[cond][n], one.measures[cond], rtol=1e-12, atol=1e-14)
+        assert batched.type[n] == one.type
 
 
 def test_erratum_equation_7_is_not_an_identity():
@@ -162,7 +166,7 @@ def test_erratum_equation_7_is_not_an_identity():
     mech = _mech(*FOUR_BAR, ("3", "0"))
     axes = random_axes(rng, 4)
     k = single_dof_kernel(mech, axes, "J0")
-    p10, p30, p31 = k["P_if"], k["P_of"], k["P_oi"]
+    p10, p30, p31 = k.P_if, k.P_of, k.P_oi
     a = np.cross(p30 - p10, p31 - p10)
     b = np.cross(p30 - p10, p31 - p30)
     np.testing.assert_allclose(a, b, atol=1e-15)

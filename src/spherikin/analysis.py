@@ -1,18 +1,86 @@
-"""The analysis of one pose, as one result value: pose, poles, relation, singularity.
+"""The analysis of one pose, as one typed result: pose, poles, relation, singularity.
 
-This is what ``spherikin analyze`` prints; the command line only formats it.
+This is what ``spherikin analyze`` prints; the command line only formats it. The pipeline
+of one pose, each step computed once and passed on:
+
+1. the velocity analysis of the loop equations (:mod:`spherikin.kinematics.velocity`);
+2. the Kennedy construction of the plan (:mod:`spherikin.backends.plan`) and every
+   instant pole (:mod:`spherikin.kinematics.poles`);
+3. the relation and singularity of each single-dof (sub-)mechanism by the NumPy reference
+   executor (:mod:`spherikin.backends.reference`), from the poles and singular values of
+   steps 1-2, and for an n-dof mechanism statements 1-3 of Section 6;
+4. the typed results of :mod:`spherikin.kinematics.singularity`, with the notes that
+   explain where the paper's pole conditions and the rank truth disagree.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .kinematics.poles import InstantPoles, instant_poles
-from .kinematics.velocity import RANK_TOL, velocity_analysis
+from .backends.plan import SubPlan, analysis_plan
+from .backends.reference import RELATION_POLES, SubArrays, multi_dof_kernel, single_dof_kernel
+from .errors import InputError, SpherikinError
+from .kinematics.poles import InstantPoles, instant_poles, kennedy_poles
+from .kinematics.singularity import (
+    CONDITIONS_1DOF,
+    STATEMENTS_NDOF,
+    TYPE_NAMES,
+    MultiDofResult,
+    SingleDofResult,
+    Singularity,
+    SubMechanism,
+    point_output_singularity,
+)
+from .kinematics.velocity import velocity_analysis
 from .model import Mechanism
+from .position import PathResult, solve_inputs
+from .tolerances import TOL
+
+FloatArray = NDArray[np.float64]
+
+NOT_APPLICABLE_NDOF_NOTE = ("the pole relation does not apply to every sub-mechanism (see their notes); "
+                            "only the rank truth of the loop equations applies")
+NOT_APPLICABLE_NOTE = ("the pole relation needs the output link o, the input link i and its reference f distinct, "
+                       "with k != i and o != f; here only the rank truth of the loop equations applies")
+
+
+@dataclass(frozen=True)
+class SubMechanismAnalysis:
+    """One single-dof sub-mechanism of an n-dof mechanism (all inputs but one locked).
+
+    Attributes
+    ----------
+    sub : SubMechanism
+        Its relation and singularity (P_i, H_i, the measures of 8a..9b).
+    poles : InstantPoles
+        Every pole of the sub-mechanism (welded links are one body).
+    """
+
+    sub: SubMechanism
+    poles: InstantPoles
+
+    def as_dict(self) -> dict[str, Any]:
+        """One entry of ``submechanisms`` in ``analyze --json`` (docs/json.md)."""
+        sub, r = self.sub, self.sub.result
+        return {
+            "input": sub.input,
+            "locked": list(sub.locked),
+            "pole": None if sub.pole is None else [float(c) for c in sub.pole],
+            "H": None if sub.h_pole is None else [float(c) for c in sub.h_pole],
+            "ratio": r.ratio,
+            "type": r.singularity.type,
+            "conditions": r.singularity.conditions,
+            "measures": {k: float(v) for k, v in r.singularity.measures.items()},
+            "paper_type": r.singularity.paper_type,
+            "note": r.singularity.note,
+            "relation": r.relation_dict(),
+            "poles": self.poles.as_list(),
+        }
 
 
 @dataclass(frozen=True)
@@ -24,22 +92,32 @@ class PoseAnalysis:
     mechanism : Mechanism
         At the analysed pose.
     dof : int
-        The mobility: spherical Gruebler, 3 (L - 1) - 2 J.
+        The mobility (spherical Gruebler, 3 (L - 1) - 2 J).
     instantaneous_dof : int
         J minus the rank of the loop equations at the pose.
     poles : InstantPoles
-    extra : dict
-        Further JSON fields from later analyses (``ratio``, ``singularity``, ...).
+        Every pole of every pair of links.
+    ratio : float or None
+        1-dof: output rate about P_ok / input rate about the input axis as written; None
+        where undefined (type II), for an n-dof mechanism and for an output point.
+    relation : SingleDofResult or None
+        1-dof with an output link: the relation a w_if = b w_ok and its six poles.
+    singularity : Singularity
+    submechanisms : tuple of SubMechanismAnalysis or None
+        n-dof: one per input (empty for an output point); None for 1-dof.
     """
 
     mechanism: Mechanism
     dof: int
     instantaneous_dof: int
     poles: InstantPoles
-    extra: dict[str, Any] = field(default_factory=dict)
+    ratio: float | None
+    relation: SingleDofResult | None
+    singularity: Singularity
+    submechanisms: tuple[SubMechanismAnalysis, ...] | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON object of ``analyze --json`` (DESIGN.md)."""
+        """The JSON object of ``analyze --json`` (docs/json.md)."""
         mech = self.mechanism
         out: dict[str, Any] = {
             "name": mech.name,
@@ -47,14 +125,31 @@ class PoseAnalysis:
             "instantaneous_dof": self.instantaneous_dof,
             "pose": {j.name: [float(c) for c in j.axis] for j in mech.joints},
             "poles": self.poles.as_list(),
+            "ratio": self.ratio,
         }
-        out.update(self.extra)
+        if self.relation is not None:
+            out["relation"] = self.relation.relation_dict()
+        out["singularity"] = self.singularity.as_dict()
+        if self.submechanisms is not None:
+            out["submechanisms"] = [s.as_dict() for s in self.submechanisms]
         return out
 
 
-def analyze_pose(mech: Mechanism, axes: np.ndarray | None = None, tol: float = 1e-9) -> PoseAnalysis:
-    """Analyse one pose: instantaneous dof, every instant pole, and (where available) the
-    input-output relation and singularity classification.
+def check_tol(tol: float) -> float:
+    """`tol` if it is a positive finite number.
+
+    Raises
+    ------
+    InputError
+    """
+    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+        raise InputError(f"expected a positive number, got {tol}", "tol")
+    return float(tol)
+
+
+def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL) -> PoseAnalysis:
+    """Analyse one pose: mobility and instantaneous dof, every instant pole, the
+    input-output relation and the singularity classification.
 
     Parameters
     ----------
@@ -64,37 +159,265 @@ def analyze_pose(mech: Mechanism, axes: np.ndarray | None = None, tol: float = 1
     tol : float
         Tolerance of the singularity conditions (dimensionless measures).
 
+    Returns
+    -------
+    PoseAnalysis
+
     Raises
     ------
     InputError
         If `tol` is not a positive number.
-    """
-    if not (np.isfinite(tol) and tol > 0):
-        from .errors import InputError
 
-        raise InputError(f"tol: expected a positive number, got {tol}")
+    Examples
+    --------
+    >>> from spherikin.spec import load_mechanism
+    >>> result = analyze_pose(load_mechanism("four-bar"))
+    >>> result.dof, result.singularity.type
+    (1, 'none')
+    """
+    check_tol(tol)
     if axes is not None:
         mech = mech.with_axes(axes)
-    from .kinematics.singularity import analyze_multi_dof, analyze_single_dof, submechanism_dict
+    axes = mech.axes
+    plan = analysis_plan(mech)
+    va = velocity_analysis(mech, axes)
+    geometric = kennedy_poles(plan.whole.kennedy, axes)
+    poles = instant_poles(mech, axes, geometric=geometric, velocity=va)
+    dof, inst = mech.gruebler_dof, va.dof
+    if plan.output_point is not None:
+        subs = () if len(mech.inputs) > 1 else None
+        return PoseAnalysis(mech, dof, inst, poles, None, None, point_output_singularity(mech, axes, tol), subs)
+    if len(mech.inputs) == 1:
+        k = single_dof_kernel(mech, axes, sub=plan.subs[0], tol=tol, geometric=geometric,
+                              svd=(va.singular_values, va.basis))
+        single = single_dof_result(k, mech.inputs[0], tol)
+        return PoseAnalysis(mech, dof, inst, poles, single.ratio, single, single.singularity)
+    arrays, sub_poles = [], []
+    for sub in plan.subs:
+        k, p = _sub_analysis(mech, axes, sub, tol)
+        arrays.append(k)
+        sub_poles.append(p)
+    multi = multi_dof_result(mech, multi_dof_kernel(mech, axes, tol, subs=tuple(arrays)), tol)
+    subs_out = tuple(SubMechanismAnalysis(s, p) for s, p in zip(multi.submechanisms, sub_poles))
+    return PoseAnalysis(mech, dof, inst, poles, None, None, multi.singularity, subs_out)
 
-    va = velocity_analysis(mech, tol=RANK_TOL)
-    poles = instant_poles(mech)
-    extra: dict[str, Any] = {}
-    if mech.output.point is not None:
-        from .kinematics.singularity import point_output_singularity
 
-        extra["ratio"] = None
-        extra["singularity"] = point_output_singularity(mech, tol=tol).as_dict()
-        if len(mech.inputs) > 1:
-            extra["submechanisms"] = []
-    elif len(mech.inputs) == 1:
-        single = analyze_single_dof(mech, tol=tol)
-        extra["ratio"] = single.ratio
-        extra["relation"] = single.relation_dict()
-        extra["singularity"] = single.singularity.as_dict()
+def _sub_analysis(mech: Mechanism, axes: FloatArray, sub: SubPlan, tol: float) -> tuple[SubArrays, InstantPoles]:
+    """A sub-mechanism's kernel and poles from one velocity analysis and one construction."""
+    va = velocity_analysis(mech, axes, sub.locked)
+    geometric = kennedy_poles(sub.kennedy, axes)
+    k = single_dof_kernel(mech, axes, sub=sub, tol=tol, geometric=geometric, svd=(va.singular_values, va.basis))
+    return k, instant_poles(mech, axes, sub.locked, geometric=geometric, velocity=va)
+
+
+def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: float = TOL) -> PoseAnalysis:
+    """Analyse a mechanism at its file's pose, or with inputs turned from it.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    inputs : mapping of str to float, optional
+        Input joint -> offset from the file's pose (radians); the other joints are solved
+        on the assembly branch continuous with the file's pose (:func:`spherikin.solve_pose`).
+    tol : float
+        Tolerance of the singularity conditions.
+
+    Returns
+    -------
+    PoseAnalysis
+        ``as_dict()`` is the JSON of ``spherikin analyze --json``.
+
+    Raises
+    ------
+    InputError
+        For an unknown input or a bad `tol`.
+    spherikin.position.UnreachableInputError
+        Where the inputs cannot be reached from the file's pose.
+
+    Examples
+    --------
+    >>> import math
+    >>> from spherikin.spec import load_mechanism
+    >>> r = analyze(load_mechanism("four-bar"), {"A": math.radians(30)})
+    >>> r.singularity.type
+    'none'
+    """
+    check_tol(tol)
+    axes = solve_inputs(mech, inputs) if inputs else None
+    return analyze_pose(mech, axes, tol)
+
+
+# ---------------------------------------------------------------------- typed results
+def _f(x: Any) -> float | None:
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _vec(x: FloatArray) -> FloatArray | None:
+    return None if np.isnan(x[0]) else np.asarray(x, dtype=float)
+
+
+def _note_1dof(k: SubArrays, conditions: list[str], truth: str, paper: str) -> str | None:
+    if truth == paper:
+        if k.same_reference and ("8a" in conditions):
+            return ("conditions 8a and 9a coincide here (f = k): P_of = P_if is the common factor that the "
+                    "paper discards; no singularity by the rank truth")
+        return None
+    parts = [f"the pole conditions give type {paper}, the rank truth of the loop equations gives {truth}"]
+    if bool(k.undetermined):
+        parts.append("a pole of the relation is not determined (its Kennedy great circles coincide)")
+    if k.same_reference and "8a" in conditions:
+        parts.append("P_of = P_if (8a = 9a for f = k) is the paper's discarded common factor")
+    elif conditions:
+        parts.append(
+            "condition(s) " + ", ".join(conditions) + " hold as pole coincidences in a degenerate Kennedy "
+            "triple, which does not by itself lock the input or the output"
+        )
     else:
-        multi = analyze_multi_dof(mech, tol=tol)
-        extra["ratio"] = None
-        extra["singularity"] = multi.singularity.as_dict()
-        extra["submechanisms"] = [submechanism_dict(mech, sub) for sub in multi.submechanisms]
-    return PoseAnalysis(mech, mech.gruebler_dof, va.dof, poles, extra)
+        parts.append("no pole coincidence holds, yet the loop equations lose rank")
+    return "; ".join(parts) + "; the rank truth decides"
+
+
+def single_dof_result(k: SubArrays, input_joint: str, tol: float = TOL) -> SingleDofResult:
+    """The result value of one pose from a :func:`single_dof_kernel` output (batch shape ())."""
+    measures = {name: float(k.measures[name]) for name in CONDITIONS_1DOF}
+    measures["rank_I"] = float(k.rank_I)
+    measures["rank_II"] = float(k.rank_II)
+    conditions = [name for name in CONDITIONS_1DOF if measures[name] <= tol]
+    truth = TYPE_NAMES[int(k.type)]
+    if not k.applicable:
+        sing = Singularity(truth, [], {"rank_I": measures["rank_I"], "rank_II": measures["rank_II"]}, None,
+                           NOT_APPLICABLE_NOTE)
+    else:
+        paper = TYPE_NAMES[int(k.paper_type)]
+        sing = Singularity(truth, conditions, measures, paper, _note_1dof(k, conditions, truth, paper))
+    poles = {name: _vec(k.pole(name)) for name in RELATION_POLES}
+    return SingleDofResult(input_joint, _f(k.ratio), _f(k.ratio_poles), _f(k.ratio_velocity), _f(k.a), _f(k.b),
+                           poles, sing)
+
+
+def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_joint: str | None = None,
+                       locked: Sequence[str] = (), tol: float = TOL) -> SingleDofResult:
+    """Relation and singularity of a single-dof mechanism (or sub-mechanism) at one pose.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    axes : array_like, shape (J, 3), optional
+    input_joint : str, optional
+        Default: the mechanism's first input.
+    locked : sequence of str
+        Joints held fixed.
+    tol : float
+        Tolerance on the measures.
+
+    Returns
+    -------
+    SingleDofResult
+
+    Examples
+    --------
+    >>> from spherikin.spec import load_mechanism
+    >>> analyze_single_dof(load_mechanism("four-bar")).singularity.type
+    'none'
+    """
+    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
+    input_joint = input_joint or mech.inputs[0]
+    return single_dof_result(single_dof_kernel(mech, axes, input_joint, tuple(locked), tol), input_joint, tol)
+
+
+def multi_dof_result(mech: Mechanism, k: Any, tol: float = TOL) -> MultiDofResult:
+    """The result value of one pose from a :func:`multi_dof_kernel` output (batch shape ())."""
+    plan = analysis_plan(mech)
+    subs = tuple(SubMechanism(sp.input, sp.locked, single_dof_result(s, sp.input, tol))
+                 for sp, s in zip(plan.subs, k.subs))
+    n = len(mech.inputs)
+    applicable = [name for name in STATEMENTS_NDOF if not (name == "1b" and n < 3) and not (name == "3" and n < 2)]
+    measures = {name: float(k.measures[name]) for name in applicable}
+    measures["rank_I"] = float(k.rank_I)
+    measures["rank_II"] = float(k.rank_II)
+    conditions = [name for name in STATEMENTS_NDOF if bool(k.holds[name])]
+    truth, paper = TYPE_NAMES[int(k.type)], TYPE_NAMES[int(k.paper_type)]
+    if not all(s.applicable for s in k.subs):
+        return MultiDofResult(subs, Singularity(truth, [], {m: measures[m] for m in ("rank_I", "rank_II")}, None,
+                                                NOT_APPLICABLE_NDOF_NOTE))
+    note: str | None = None
+    if truth != paper:
+        note = (f"statements 1-3 give type {paper}, the rank truth of the loop equations gives {truth}; "
+                + ("conditions " + ", ".join(conditions) + " hold" if conditions else "no statement holds")
+                + " (see the submechanisms' notes); the rank truth decides")
+    return MultiDofResult(subs, Singularity(truth, conditions, measures, paper, note))
+
+
+def analyze_multi_dof(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL) -> MultiDofResult:
+    """Statements 1-3 of Section 6 and the rank truth of an n-dof mechanism at one pose.
+
+    Returns
+    -------
+    MultiDofResult
+    """
+    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
+    return multi_dof_result(mech, multi_dof_kernel(mech, axes, tol), tol)
+
+
+# ---------------------------------------------------------------------- paths
+@dataclass(frozen=True)
+class PathAnalysis:
+    """The analysis of every step of a traced path (:func:`spherikin.trace`).
+
+    Attributes
+    ----------
+    path : PathResult
+        The poses of the path.
+    ratio : tuple of (float or None)
+        Per step; None where not reached or undefined.
+    type : tuple of (str or None)
+        The singularity type per step ("none", "I", "II", "III"); None where not reached.
+    error : tuple of (str or None)
+        Why the analysis of a reached step failed; None where it did not.
+    """
+
+    path: PathResult
+    ratio: tuple[float | None, ...]
+    type: tuple[str | None, ...]
+    error: tuple[str | None, ...]
+
+
+def analyze_path(mech: Mechanism, result: PathResult, tol: float = TOL,
+                 progress: Any = None) -> PathAnalysis:
+    """Analyse every reached step of a path from :func:`spherikin.position.trace_path`.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    result : PathResult
+    tol : float
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each step.
+
+    Returns
+    -------
+    PathAnalysis
+    """
+    check_tol(tol)
+    ratio: list[float | None] = []
+    kind: list[str | None] = []
+    error: list[str | None] = []
+    for k in range(len(result)):
+        r: float | None = None
+        t: str | None = None
+        e: str | None = None
+        pose: PoseAnalysis
+        if result.reached[k]:
+            try:
+                pose = analyze_pose(mech, result.axes[k], tol=tol)
+            except SpherikinError as exc:
+                e = str(exc)
+            else:
+                r, t = pose.ratio, pose.singularity.type
+        ratio.append(r)
+        kind.append(t)
+        error.append(e)
+        if progress is not None:
+            progress(k + 1, len(result))
+    return PathAnalysis(result, tuple(ratio), tuple(kind), tuple(error))

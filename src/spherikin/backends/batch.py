@@ -14,18 +14,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from ..kinematics.singularity import (
-    CONDITIONS_1DOF,
-    STATEMENTS_NDOF,
-    TOL,
-    multi_dof_kernel,
-    rank_measures,
-    single_dof_kernel,
-    type_code,
-)
+from ..kinematics.singularity import CONDITIONS_1DOF, STATEMENTS_NDOF, rank_measures, type_code
 from ..kinematics.velocity import output_velocities, type_ii_measure
 from ..model import Mechanism
+from ..tolerances import TOL
 from . import compiled
+from .plan import analysis_plan
+from .reference import MultiArrays, SubArrays, multi_dof_kernel, single_dof_kernel
 
 FloatArray = NDArray[np.float64]
 
@@ -72,32 +67,33 @@ def measure_names(mech: Mechanism) -> tuple[str, ...]:
 
 
 def _kernel(mech: Mechanism, axes: FloatArray, tol: float) -> dict[str, FloatArray]:
-    """The analysis of assembled poses (N, J, 3): flat result arrays of shape (N,)."""
+    """The reference analysis of assembled poses (N, J, 3) as the Dataset's variables (N,)."""
     out: dict[str, NDArray[Any]] = {}
-    if mech.output.point is not None:
+    plan = analysis_plan(mech)
+    if plan.output_point is not None:
         rank_i, rank_ii = rank_measures(mech, axes, mech.inputs, (), tol)
         code = type_code(rank_i <= tol, rank_ii <= tol)
         out.update(ratio=np.full(len(axes), np.nan), type=code, paper_type=np.full(len(axes), -1, np.int8),
                    measure_rank_I=rank_i, measure_rank_II=rank_ii)
         return out
+    k: SubArrays | MultiArrays
     if len(mech.inputs) == 1:
-        k = single_dof_kernel(mech, axes, mech.inputs[0], (), tol)
-        out["ratio"] = k["ratio"]
+        k = single_dof_kernel(mech, axes, sub=plan.subs[0], tol=tol)
+        out["ratio"] = k.ratio
         for name in CONDITIONS_1DOF:
-            out[f"measure_{name}"] = k[f"measure_{name}"]
-        applicable = bool(np.all(k["applicable"])) if len(axes) else True
-        out["paper_type"] = k["paper_type"] if applicable else np.full(len(axes), -1, np.int8)
+            out[f"measure_{name}"] = k.measures[name]
+        out["paper_type"] = k.paper_type if plan.subs[0].applicable else np.full(len(axes), -1, np.int8)
     else:
         k = multi_dof_kernel(mech, axes, tol)
         out["ratio"] = np.full(len(axes), np.nan)
         for name in STATEMENTS_NDOF:
-            out[f"measure_{name}"] = k[f"measure_{name}"]
-        for name, sub in zip(mech.inputs, k["sub"]):
-            out[f"ratio_{name}"] = sub["ratio"]
-        out["paper_type"] = k["paper_type"]
-    out["measure_rank_I"] = k["rank_I"]
-    out["measure_rank_II"] = k["rank_II"]
-    out["type"] = k["type"]
+            out[f"measure_{name}"] = k.measures[name]
+        for name, sub in zip(mech.inputs, k.subs):
+            out[f"ratio_{name}"] = sub.ratio
+        out["paper_type"] = k.paper_type
+    out["measure_rank_I"] = k.rank_I
+    out["measure_rank_II"] = k.rank_II
+    out["type"] = k.type
     return out
 
 

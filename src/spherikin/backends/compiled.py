@@ -37,12 +37,11 @@ from numpy.typing import NDArray
 
 from ..model import Mechanism
 from ..position import closed_form_modes, dyad_plan
+from ..tolerances import CERTIFY, KENNEDY_TOL, SHELL_ATOL, TRIPLE_TOL
+from .plan import AnalysisPlan, analysis_plan
 
 FloatArray = NDArray[np.float64]
 
-#: A pose whose loop equations (or [C; E]) have a smallest singular value below this is
-#: recomputed by the NumPy kernel.
-CERTIFY = 1e-6
 #: Below this many poses the NumPy kernels are used (no compilation needed).
 MIN_BATCH = 2048
 #: Below this many poses the compiled kernels run on one thread (no thread start-up).
@@ -118,21 +117,7 @@ def _dyad_tables(mech: Mechanism) -> tuple[Any, ...]:
         rows.append([d.p, d.m, d.q, d.x, d.y, kp, kq, side(d.p, d.x), side(d.m, d.x), side(d.q, d.y),
                      side(d.m, d.y)])
     dyads = np.array(rows, dtype=np.int64).reshape(-1, 11)
-    # the link whose orientation carries each joint's axis: the parent link of a tree joint
-    # (breadth-first from the frame), links[0] of a chord (as the position module does)
-    carrier = np.array([int(jl[j, 0]) for j in range(len(mech.joints))], dtype=np.int64)
-    tree = mech.topology.tree
-    frame = mech.link_index[mech.frame]
-    seen, queue = {frame}, [frame]
-    while queue:
-        here = queue.pop(0)
-        for t in tree:
-            a, b = int(jl[t, 0]), int(jl[t, 1])
-            for near, far in ((a, b), (b, a)):
-                if near == here and far not in seen:
-                    seen.add(far)
-                    carrier[t] = here
-                    queue.append(far)
+    carrier = np.ascontiguousarray(mech.topology.carrier, dtype=np.int64)
     return (body, inner, inner_sign, dyads, carrier, len(plan.roots))
 
 
@@ -326,79 +311,58 @@ def closed_form_poses(mech: Mechanism, values: FloatArray, mode: int) -> tuple[F
 
 
 # ====================================================================== analysis plan
-def _plan_sub(mech: Mechanism, input_joint: str, locked: list[str]) -> dict[str, Any]:
-    from ..kinematics.poles import mechanism_kennedy_plan
-    from ..kinematics.singularity import RelationPoles
-
-    plan, classes = mechanism_kennedy_plan(mech, locked)
-    rel = RelationPoles.of(mech, input_joint)
-    cl = classes
-    same_fk = cl[rel.f] == cl[rel.k]
-    applicable = len({cl[rel.o], cl[rel.i], cl[rel.f]}) == 3 and cl[rel.o] != cl[rel.k] and \
-        cl[rel.k] != cl[rel.i] and cl[rel.o] != cl[rel.f]
-    prim = np.array([[a, b, j] for (a, b), j in plan.primary.items()], dtype=np.int64).reshape(-1, 3)
-    steps = np.array([[s.pair[0], s.pair[1]] for s in plan.steps], dtype=np.int64).reshape(-1, 2)
-    cand = [list(s.candidates) for s in plan.steps]
-    return {
-        "classes": np.array(classes, dtype=np.int64), "n_nodes": plan.n_nodes, "prim": prim, "steps": steps,
-        "cand": cand, "locked": [mech.joint_index[n] for n in locked], "joint": rel.joint,
-        "rel": [rel.i, rel.f, rel.o, rel.k], "same_fk": bool(same_fk), "applicable": bool(applicable),
-    }
-
-
 @lru_cache(maxsize=64)
-def _analysis_tables(mech: Mechanism) -> tuple[Any, ...] | None:
-    """Static tables of the compiled kernel; None where it does not apply (cached)."""
-    tables = None
-    n_in = len(mech.inputs)
-    topo = mech.topology
-    n_j = len(mech.joints)
-    if mech.output.point is None and n_in >= 1 and 3 * len(topo.chords) + n_in == n_j:
-        subs = [_plan_sub(mech, name, [o for o in mech.inputs if o != name]) for name in mech.inputs]
-        s_count = len(subs)
-        max_prim = max(len(s["prim"]) for s in subs)
-        max_steps = max(max(len(s["steps"]) for s in subs), 1)
-        max_cand = max([len(c) for s in subs for c in s["cand"]] + [1])
-        classes = np.stack([s["classes"] for s in subs])
-        n_nodes = np.array([s["n_nodes"] for s in subs], dtype=np.int64)
-        prim = np.zeros((s_count, max(max_prim, 1), 3), dtype=np.int64)
-        n_prim = np.zeros(s_count, dtype=np.int64)
-        steps = np.zeros((s_count, max_steps, 2), dtype=np.int64)
-        n_steps = np.zeros(s_count, dtype=np.int64)
-        cand = np.zeros((s_count, max_steps, max_cand), dtype=np.int64)
-        n_cand = np.zeros((s_count, max_steps), dtype=np.int64)
-        locked = np.zeros((s_count, max(n_in - 1, 1)), dtype=np.int64)
-        info = np.zeros((s_count, 8), dtype=np.int64)  # joint, i, f, o, k, same_fk, applicable, n_locked
-        for s, sub in enumerate(subs):
-            n_prim[s] = len(sub["prim"])
-            prim[s, :n_prim[s]] = sub["prim"]
-            n_steps[s] = len(sub["steps"])
-            steps[s, :n_steps[s]] = sub["steps"]
-            for t, c in enumerate(sub["cand"]):
-                n_cand[s, t] = len(c)
-                cand[s, t, :len(c)] = c
-            locked[s, :len(sub["locked"])] = sub["locked"]
-            info[s] = [sub["joint"], *sub["rel"], sub["same_fk"], sub["applicable"], len(sub["locked"])]
-        o = mech.link_index[mech.output.link]
-        k = mech.link_index[mech.output.reference]
-        tables = (classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info,
-                  np.ascontiguousarray(topo.loop_matrix), np.ascontiguousarray(topo.path_matrix),
-                  np.array(mech.input_indices, dtype=np.int64), o, k,
-                  np.array(list(combinations(range(n_in), 2)) or [(0, 0)], dtype=np.int64).reshape(-1, 2),
-                  np.array(list(combinations(range(n_in), 3)) or [(0, 0, 0)], dtype=np.int64).reshape(-1, 3))
-    return tables
+def plan_tables(plan: AnalysisPlan) -> tuple[Any, ...] | None:
+    """The analysis plan as the index tables the compiled kernel reads; None where the
+    kernel does not apply (an output point, or not the spherical Gruebler count)."""
+    if plan.output_point is not None or not plan.subs or not plan.square:
+        return None
+    subs = plan.subs
+    n_in = len(subs)
+    s_count = len(subs)
+    max_prim = max(len(s.kennedy.primary) for s in subs)
+    max_steps = max(max(len(s.kennedy.steps) for s in subs), 1)
+    max_cand = max([len(st.candidates) for s in subs for st in s.kennedy.steps] + [1])
+    classes = np.array([s.classes for s in subs], dtype=np.int64)
+    n_nodes = np.array([s.kennedy.n_nodes for s in subs], dtype=np.int64)
+    prim = np.zeros((s_count, max(max_prim, 1), 3), dtype=np.int64)
+    n_prim = np.zeros(s_count, dtype=np.int64)
+    steps = np.zeros((s_count, max_steps, 3), dtype=np.int64)  # a, b, retry
+    n_steps = np.zeros(s_count, dtype=np.int64)
+    cand = np.zeros((s_count, max_steps, max_cand), dtype=np.int64)
+    n_cand = np.zeros((s_count, max_steps), dtype=np.int64)
+    locked = np.zeros((s_count, max(n_in - 1, 1)), dtype=np.int64)
+    info = np.zeros((s_count, 8), dtype=np.int64)  # joint, i, f, o, k, same_fk, applicable, n_locked
+    for s, sub in enumerate(subs):
+        primary = [[a, b, j] for (a, b), j in sub.kennedy.primary.items()]
+        n_prim[s] = len(primary)
+        if primary:
+            prim[s, :n_prim[s]] = primary
+        n_steps[s] = len(sub.kennedy.steps)
+        for t, step in enumerate(sub.kennedy.steps):
+            steps[s, t] = [step.pair[0], step.pair[1], int(step.retry)]
+            n_cand[s, t] = len(step.candidates)
+            cand[s, t, :len(step.candidates)] = step.candidates
+        locked[s, :len(sub.locked_indices)] = sub.locked_indices
+        rel = sub.relation
+        info[s] = [rel.joint, rel.i, rel.f, rel.o, rel.k, sub.same_reference, sub.applicable, len(sub.locked_indices)]
+    return (classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info,
+            np.ascontiguousarray(plan.loop_matrix), np.ascontiguousarray(plan.path_matrix),
+            np.array(plan.input_indices, dtype=np.int64), plan.output_link, plan.output_reference,
+            np.array(list(combinations(range(n_in), 2)) or [(0, 0)], dtype=np.int64).reshape(-1, 2),
+            np.array(list(combinations(range(n_in), 3)) or [(0, 0, 0)], dtype=np.int64).reshape(-1, 3))
 
 
 def available(mech: Mechanism) -> bool:
     """Whether the compiled kernel applies: numba installed, an output link (not a
     point) and the spherical Gruebler count ([C; E] square)."""
-    return HAVE_NUMBA and _analysis_tables(mech) is not None
+    return HAVE_NUMBA and plan_tables(analysis_plan(mech)) is not None
 
 
 # ====================================================================== compiled helpers
 @_njit(inline="always")
 def _shell_sign(x: float, y: float, z: float) -> float:
-    atol = 1e-12
+    atol = SHELL_ATOL
     if abs(x) > atol:
         return 1.0 if x > 0 else -1.0
     if abs(y) > atol:
@@ -453,7 +417,7 @@ def _triple_normal(p: Any, q: Any, r: Any, out: Any) -> None:  # pragma: no cove
         best, x, y, z = l1, c10, c11, c12
     else:
         best, x, y, z = l2, c20, c21, c22
-    if best <= 1e-14:
+    if best <= TRIPLE_TOL:
         out[0] = out[1] = out[2] = np.nan
     else:
         out[0], out[1], out[2] = x / best, y / best, z / best
@@ -697,7 +661,7 @@ def _whole_rank(ax: Any, loops: Any, inputs: Any, o_link: int, k_link: int, path
             xr[r, j] = 1.0 if inputs[r] == j else 0.0
     _to_q_basis(xr, n_in, n_j, m_rows, vs, vnorm)
     rank_ii = _rank_measure(ct, m_rows, n_j, xr, n_in, g, w, v, pw)
-    if not rank_ii > 1e-6:
+    if not rank_ii > CERTIFY:
         return False
     for j in range(n_j):
         coef = path[o_link, j] - path[k_link, j]
@@ -726,7 +690,9 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
         nn = max(nn, n_nodes[s])
     mc = max(cand.shape[2], 1)
     geo = np.empty((nn, nn, 3))
+    wt = np.zeros((nn, nn))
     normals = np.empty((mc, 3))
+    cw = np.empty(mc)
     x = np.empty(3)
     ct = np.empty((n_j, n_j))
     vs = np.zeros((n_j + 3, n_j + 3))
@@ -751,12 +717,18 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
         ax = axes[e]
         good = True
         for s in range(n_sub):
-            # ---- one single-dof (sub-)mechanism: singularity.single_dof_kernel
+            # ---- one single-dof (sub-)mechanism: reference.single_dof_kernel
             n_j = ax.shape[0]
             nn = n_nodes[s]
+            # ---- the Kennedy construction of the plan, as kinematics.poles.kennedy_poles:
+            # each pole by the pair of candidate circles of largest propagated weight
+            # (a joint axis weighs 1; a circle the sine of its two poles times the lesser
+            # weight; an intersection the sine of its circles times the lesser circle); a
+            # retry step keeps the first pass's pole unless it is better conditioned
             for a in range(nn):
                 for b in range(nn):
                     geo[a, b, 0] = geo[a, b, 1] = geo[a, b, 2] = np.nan
+                    wt[a, b] = 0.0
             for t in range(n_prim[s]):
                 a, b, j = prim[s, t, 0], prim[s, t, 1], prim[s, t, 2]
                 sg = _shell_sign(ax[j, 0], ax[j, 1], ax[j, 2])
@@ -764,8 +736,9 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     v = ax[j, c] * sg + 0.0
                     geo[a, b, c] = v
                     geo[b, a, c] = v
+                wt[a, b] = wt[b, a] = 1.0
             for t in range(n_steps[s]):
-                a, b = steps[s, t, 0], steps[s, t, 1]
+                a, b, retry = steps[s, t, 0], steps[s, t, 1], steps[s, t, 2] == 1
                 m = n_cand[s, t]
                 for u in range(m):
                     c = cand[s, t, u]
@@ -773,11 +746,13 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     x[1] = geo[a, c, 2] * geo[c, b, 0] - geo[a, c, 0] * geo[c, b, 2]
                     x[2] = geo[a, c, 0] * geo[c, b, 1] - geo[a, c, 1] * geo[c, b, 0]
                     ln = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-                    if ln > 1e-10 and np.isfinite(ln):
+                    if ln > KENNEDY_TOL and np.isfinite(ln):
                         normals[u, 0], normals[u, 1], normals[u, 2] = x[0] / ln, x[1] / ln, x[2] / ln
                     else:
                         normals[u, 0] = normals[u, 1] = normals[u, 2] = np.nan
+                    cw[u] = (0.0 if np.isnan(ln) else ln) * min(wt[a, c], wt[c, b])
                 bq = 0.0
+                bw = 0.0
                 b0 = b1 = b2 = np.nan
                 for u in range(m):
                     for v in range(u + 1, m):
@@ -787,18 +762,23 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                         q = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
                         if np.isnan(q):
                             q = 0.0
-                        if q > bq:
+                        w_ = q * min(cw[u], cw[v])
+                        if w_ > bw:
                             bq = q
+                            bw = w_
                             b0, b1, b2 = x[0], x[1], x[2]
-                if bq > 1e-10:
+                if bq > KENNEDY_TOL:
                     sg = _shell_sign(b0 / bq, b1 / bq, b2 / bq)
-                    geo[a, b, 0] = b0 / bq * sg + 0.0
-                    geo[a, b, 1] = b1 / bq * sg + 0.0
-                    geo[a, b, 2] = b2 / bq * sg + 0.0
+                    p0, p1, p2 = b0 / bq * sg + 0.0, b1 / bq * sg + 0.0, b2 / bq * sg + 0.0
                 else:
-                    geo[a, b, 0] = geo[a, b, 1] = geo[a, b, 2] = np.nan
+                    p0 = p1 = p2 = np.nan
+                    bw = 0.0
+                if not (retry and not np.isnan(geo[a, b, 0]) and wt[a, b] >= bw):
+                    geo[a, b, 0], geo[a, b, 1], geo[a, b, 2] = p0, p1, p2
+                    wt[a, b] = bw
                 for c in range(3):
                     geo[b, a, c] = geo[a, b, c]
+                wt[b, a] = wt[a, b]
             joint, li, lf, lo, lk = info[s, 0], info[s, 1], info[s, 2], info[s, 3], info[s, 4]
             same_fk, n_locked = info[s, 5] == 1, info[s, 7]
             # null space of C ((J - 1) x J): Householder QR of C^T
@@ -927,7 +907,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
             rank_i = -1.0
             if n_sub > 1:
                 b_ii = abs(det_r * x1[joint]) / (frob2 + 1.0) ** (0.5 * (n_j - 1))
-                if b_ii > 1e-6:
+                if b_ii > CERTIFY:
                     rank_ii = b_ii
                     b_i = 0.0
                     for c in range(3):
@@ -945,7 +925,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     xr[0, j] = 1.0 if j == joint else 0.0
                 _to_q_basis(xr, 1, n_j, m_rows, vs, vnorm)
                 rank_ii = _rank_measure(ct, m_rows, n_j, xr, 1, wmat, a2, tv, tp)
-                if not rank_ii > 1e-6:
+                if not rank_ii > CERTIFY:
                     good = False
                     break
             if rank_i < 0.0:
@@ -1070,7 +1050,8 @@ def analysis_kernel(mech: Mechanism, axes: FloatArray, tol: float) -> tuple[dict
     """
     from ..kinematics.singularity import CONDITIONS_1DOF, STATEMENTS_NDOF
 
-    tables = _analysis_tables(mech)
+    plan = analysis_plan(mech)
+    tables = plan_tables(plan)
     assert tables is not None
     (classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info, loops, path, inputs, o, k,
      pairs2, triples) = tables

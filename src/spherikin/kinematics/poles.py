@@ -21,12 +21,11 @@ from numpy.typing import NDArray
 
 from .. import geometry
 from ..model import Mechanism
-from .velocity import RANK_TOL, velocity_analysis
+from ..tolerances import KENNEDY_TOL, RANK_TOL
+from .velocity import VelocityAnalysis, velocity_analysis
 
 FloatArray = NDArray[np.float64]
 
-#: Sine between two Kennedy great circles below which they count as the same circle.
-KENNEDY_TOL = 1e-10
 
 
 # ---------------------------------------------------------------------- Kennedy plan
@@ -280,7 +279,7 @@ def rigid_classes(links: Sequence[str], joint_links: Sequence[tuple[str, str]],
     return [roots.index(find(k)) for k in range(len(links))]
 
 
-def mechanism_kennedy_plan(mech: Mechanism, locked: Sequence[str] = ()) -> tuple[KennedyPlan, list[int]]:
+def mechanism_kennedy_plan(mech: Mechanism, locked: Sequence[str] = ()) -> tuple[KennedyPlan, tuple[int, ...]]:
     """Kennedy plan over the rigid bodies of `mech` with `locked` joints welded (cached)."""
     return _kennedy_plan_of(mech.links, tuple(j.links for j in mech.joints),
                             tuple(sorted({mech.joint_index[n] for n in locked})))
@@ -288,14 +287,14 @@ def mechanism_kennedy_plan(mech: Mechanism, locked: Sequence[str] = ()) -> tuple
 
 @lru_cache(maxsize=256)
 def _kennedy_plan_of(links: tuple[str, ...], joint_links: tuple[tuple[str, str], ...],
-                     locked: tuple[int, ...]) -> tuple[KennedyPlan, list[int]]:
+                     locked: tuple[int, ...]) -> tuple[KennedyPlan, tuple[int, ...]]:
     classes = rigid_classes(links, joint_links, locked)
     pairs = []
     index = {name: k for k, name in enumerate(links)}
     for ab in joint_links:
         a, b = (classes[index[n]] for n in ab)
         pairs.append(None if a == b else (a, b))
-    return kennedy_plan(max(classes) + 1, pairs), classes
+    return kennedy_plan(max(classes) + 1, pairs), tuple(classes)
 
 
 def instant_poles(
@@ -303,6 +302,9 @@ def instant_poles(
     axes: FloatArray | None = None,
     locked: Sequence[str] = (),
     tol: float = RANK_TOL,
+    *,
+    geometric: FloatArray | None = None,
+    velocity: VelocityAnalysis | None = None,
 ) -> InstantPoles:
     """Every instant pole of every unordered pair of links at one pose.
 
@@ -319,6 +321,10 @@ def instant_poles(
         Joints held fixed (the paper's locked inputs: Section 6's single-dof mechanisms).
     tol : float
         Rank tolerance of the velocity analysis.
+    geometric : ndarray, shape (n_nodes, n_nodes, 3), optional
+        :func:`kennedy_poles` of the plan, where the caller has computed it.
+    velocity : VelocityAnalysis, optional
+        ``velocity_analysis(mech, axes, locked, tol)``, where the caller has it.
 
     Returns
     -------
@@ -333,8 +339,9 @@ def instant_poles(
     """
     axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
     plan, classes = mechanism_kennedy_plan(mech, locked)
-    geometric = kennedy_poles(plan, axes)
-    va = velocity_analysis(mech, axes, locked, tol)
+    if geometric is None:
+        geometric = kennedy_poles(plan, axes)
+    va = velocity_analysis(mech, axes, locked, tol) if velocity is None else velocity
     scale = max(1.0, float(np.abs(va.link_map).max()))
     joined: dict[tuple[int, int], int] = {}
     for k, j in enumerate(mech.joints):

@@ -44,21 +44,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from itertools import combinations
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import geometry
 from ..model import Mechanism
-from .poles import kennedy_poles, mechanism_kennedy_plan
-from .velocity import constraint_matrix, link_velocity_map, output_map, padded_svd, selector
+from ..tolerances import TOL, TRIPLE_TOL
+from .velocity import constraint_matrix, output_map, padded_svd, selector
 
 FloatArray = NDArray[np.float64]
 
-#: Default tolerance on the dimensionless measures.
-TOL = 1e-9
 
 TYPE_NAMES = ("none", "I", "II", "III")
 CONDITIONS_1DOF = ("8a", "8b", "9a", "9b")
@@ -167,7 +163,7 @@ def _triple_normal(p: FloatArray, q: FloatArray, r: FloatArray) -> FloatArray:
     lengths = np.where(np.isnan(lengths), -1.0, lengths)
     best = np.argmax(lengths, axis=-1)
     pick = np.take_along_axis(cands, best[..., None, None], axis=-2)[..., 0, :]
-    bad = np.any(np.isnan(cands), axis=(-1, -2)) | (np.max(lengths, axis=-1) <= 1e-14)
+    bad = np.any(np.isnan(cands), axis=(-1, -2)) | (np.max(lengths, axis=-1) <= TRIPLE_TOL)
     return np.where(bad[..., None], np.nan, pick / np.where(bad, 1.0, np.max(lengths, axis=-1))[..., None])
 
 
@@ -175,156 +171,6 @@ def _sine(p: FloatArray, q: FloatArray) -> FloatArray:
     """|p x q|: dimensionless distance of two axes; 0 where either is NaN (undetermined)."""
     s = np.linalg.norm(np.cross(p, q), axis=-1)
     return np.where(np.isnan(s), 0.0, s)
-
-
-def single_dof_kernel(
-    mech: Mechanism,
-    axes: FloatArray,
-    input_joint: str,
-    locked: Sequence[str] = (),
-    tol: float = TOL,
-) -> dict[str, Any]:
-    """Batched single-dof analysis: the six poles, the coefficient form, measures, types.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    axes : ndarray, shape (..., J, 3)
-    input_joint : str
-        The driven joint (input link i = its ``links[1]``, reference f = ``links[0]``).
-    locked : sequence of str
-        Other joints held fixed (Section 6's single-dof sub-mechanisms).
-    tol : float
-
-    Returns
-    -------
-    dict of ndarrays with leading shape (...):
-        ``P_if, P_ok, P_ik, P_kf, P_oi, P_of`` (..., 3), NaN where not determined (or where
-        the two links are one body); ``a``, ``b`` (coefficient form a w_if = b w_ok);
-        ``ratio_poles`` (output rate about P_ok / input rate about the input axis as
-        written, from the poles; NaN where the relation degenerates); ``ratio_velocity``
-        (the same from the velocity analysis; NaN where the input cannot move);
-        ``measure_8a`` ... ``measure_9b`` (sine of the arc between the two poles; 0 where
-        a pole is not determined); ``rank_I``, ``rank_II``; ``undetermined`` (a needed
-        pole is not determined); ``type`` and ``paper_type`` (int8 codes of TYPE_NAMES).
-    """
-    axes = np.asarray(axes, dtype=float)
-    rel = RelationPoles.of(mech, input_joint)
-    plan, classes = mechanism_kennedy_plan(mech, locked)
-    geometric = kennedy_poles(plan, axes)
-    n_joints = axes.shape[-2]
-
-    cm = constraint_matrix(mech, axes, locked)
-    s, v = padded_svd(cm)
-    x1, x2 = v[..., :, n_joints - 1], v[..., :, n_joints - 2]
-    dof_jump = s[..., n_joints - 2] <= tol
-    w = link_velocity_map(mech, axes)
-
-    def pole(a: int, b: int) -> FloatArray:
-        ca, cb = classes[a], classes[b]
-        if ca == cb:
-            return np.full((*axes.shape[:-2], 3), np.nan)
-        g = geometric[..., ca, cb, :]
-        wab = w[..., a, :, :] - w[..., b, :, :]
-        w1 = np.einsum("...cj,...j->...c", wab, x1)
-        w2 = np.einsum("...cj,...j->...c", wab, x2)
-        n1 = np.linalg.norm(w1, axis=-1)
-        free = dof_jump & (np.linalg.norm(np.cross(w1, w2), axis=-1) > tol * np.maximum(1.0, n1 * np.linalg.norm(w2, axis=-1)))
-        vel = geometry.to_positive_shell(np.where((n1 > tol)[..., None], w1, 0.0) / np.maximum(n1, tol)[..., None])
-        vel = np.where((n1 > tol)[..., None], vel, np.nan)
-        point = np.where(np.isnan(g[..., :1]), vel, g)
-        return np.where(free[..., None], np.nan, point)
-
-    i, f, o, k = rel.i, rel.f, rel.o, rel.k
-    same_fk = classes[f] == classes[k]
-    # The relation needs o, i, f distinct and o, k distinct, and k != i, o != f.
-    applicable = len({classes[o], classes[i], classes[f]}) == 3 and classes[o] != classes[k] and \
-        classes[k] != classes[i] and classes[o] != classes[f]
-    p_if, p_ok, p_oi, p_of = pole(i, f), pole(o, k), pole(o, i), pole(o, f)
-    p_ik = p_if if same_fk else pole(i, k)
-    p_kf = np.full_like(p_if, np.nan) if same_fk else pole(k, f)
-
-    n_oif = _triple_normal(p_oi, p_if, p_of)
-    if same_fk:
-        a = _signed_sine(p_if, p_oi, n_oif)
-        b = _signed_sine(p_of, p_oi, n_oif)
-        factors = np.stack([a, b], axis=-1)
-    else:
-        n_okf = _triple_normal(p_of, p_ok, p_kf)
-        n_ikf = _triple_normal(p_if, p_ik, p_kf)
-        n_oik = _triple_normal(p_oi, p_ik, p_ok)
-        f1 = [_signed_sine(p_if, p_oi, n_oif), _signed_sine(p_of, p_kf, n_okf),
-              _signed_sine(p_of, p_oi, n_oif), _signed_sine(p_ok, p_kf, n_okf)]
-        f2 = [_signed_sine(p_if, p_kf, n_ikf), _signed_sine(p_ik, p_oi, n_oik),
-              _signed_sine(p_ik, p_kf, n_ikf), _signed_sine(p_ok, p_oi, n_oik)]
-        q1 = np.nan_to_num(np.min(np.abs(np.stack(f1, -1)), axis=-1), nan=-1.0)
-        q2 = np.nan_to_num(np.min(np.abs(np.stack(f2, -1)), axis=-1), nan=-1.0)
-        use1 = q1 >= q2
-        a = np.where(use1, f1[0] * f1[1], f2[0] * f2[1])
-        b = np.where(use1, f1[2] * f1[3], f2[2] * f2[3])
-        factors = np.where(use1[..., None], np.stack(f1, -1), np.stack(f2, -1))
-    in_sign = geometry.positive_shell_sign(axes[..., rel.joint, :])
-    degenerate = np.any(np.isnan(factors), axis=-1) | (np.min(np.abs(np.nan_to_num(factors, nan=0.0)), axis=-1) <= tol)
-    denominator_ok = np.abs(np.nan_to_num(b, nan=0.0)) > tol
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio_poles = np.where(denominator_ok & ~np.isnan(a), a / np.where(denominator_ok, b, 1.0) * in_sign, np.nan)
-    # Where the relation's Kennedy triples degenerate only in the numerator (a = 0, type I),
-    # the ratio is 0; where b or a triple degenerates, the relation gives no value.
-    ratio_poles = np.where(degenerate & ~(np.abs(np.nan_to_num(a, nan=1.0)) <= tol) , np.where(denominator_ok, ratio_poles, np.nan), ratio_poles)
-
-    # velocity ratio (truth)
-    wok = w[..., o, :, :] - w[..., k, :, :]
-    p_ok0 = np.nan_to_num(p_ok, nan=0.0)
-    th1, th2 = x1[..., rel.joint], x2[..., rel.joint]
-    w1 = np.sum(np.einsum("...cj,...j->...c", wok, x1) * p_ok0, axis=-1)
-    w2 = np.sum(np.einsum("...cj,...j->...c", wok, x2) * p_ok0, axis=-1)
-    th_norm = np.hypot(th1, th2)
-    # Where the dof has jumped (idle motions), the ratio is still defined when every
-    # motion gives the output rate as the same multiple of the input rate.
-    # (Only for a two-dimensional null space and a determined output pole.)
-    dof_two = s[..., n_joints - 3] > tol if n_joints >= 3 else np.ones_like(dof_jump)
-    consistent = (np.abs(th1 * w2 - th2 * w1) <= tol * np.maximum(1.0, th_norm * np.hypot(w1, w2))) \
-        & dof_two & ~np.isnan(p_ok[..., 0])
-    moves_in = np.where(dof_jump, th_norm, np.abs(th1)) > tol
-    with np.errstate(invalid="ignore", divide="ignore"):
-        single = w1 / np.where(np.abs(th1) > tol, th1, 1.0)
-        idle = (th1 * w1 + th2 * w2) / np.where(th_norm > tol, th_norm**2, 1.0)
-    ratio_velocity = np.where(moves_in & (~dof_jump | consistent), np.where(dof_jump, idle, single), np.nan)
-
-    measures = {
-        "8a": _sine(p_of, p_if),
-        "8b": _sine(p_oi, p_ik),
-        "9a": _sine(p_ok, p_ik),
-        "9b": _sine(p_oi, p_of),
-    }
-    needed = [p_if, p_ok, p_oi, p_of] + ([] if same_fk else [p_ik, p_kf])
-    undetermined = np.any(np.stack([np.isnan(p[..., 0]) for p in needed], axis=-1), axis=-1)
-    holds = {name: m <= tol for name, m in measures.items()}
-    if same_fk:
-        # (8a) and (9a) are then one condition, P_of = P_if: the common factor that the
-        # paper discards (Sections 6.1, 6.2: "do not lead to any singular configuration").
-        paper_i = holds["8b"]
-        paper_ii = holds["9b"]
-    else:
-        paper_i = holds["8a"] | holds["8b"]
-        paper_ii = holds["9a"] | holds["9b"]
-    paper_i = paper_i | undetermined
-    paper_ii = paper_ii | undetermined
-    rank_i, rank_ii = rank_measures(mech, axes, [input_joint], locked, tol)
-    truth_i, truth_ii = rank_i <= tol, rank_ii <= tol
-    ratio = np.where(truth_ii, np.nan, np.where(truth_i, 0.0, np.where(np.isnan(ratio_poles), ratio_velocity, ratio_poles)))
-    return {
-        "P_if": p_if, "P_ok": p_ok, "P_ik": p_ik, "P_kf": p_kf, "P_oi": p_oi, "P_of": p_of,
-        "a": a, "b": b,
-        "ratio": ratio, "ratio_poles": ratio_poles, "ratio_velocity": ratio_velocity,
-        **{f"measure_{k_}": v_ for k_, v_ in measures.items()},
-        "rank_I": rank_i, "rank_II": rank_ii,
-        "undetermined": undetermined,
-        "same_reference": np.broadcast_to(same_fk, undetermined.shape),
-        "applicable": np.broadcast_to(applicable, undetermined.shape),
-        "type": type_code(truth_i, truth_ii),
-        "paper_type": type_code(paper_i, paper_ii),
-    }
 
 
 # ---------------------------------------------------------------------- results
@@ -387,89 +233,6 @@ class SingleDofResult:
         }
 
 
-def _f(x: Any) -> float | None:
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def _vec(x: FloatArray) -> FloatArray | None:
-    return None if np.isnan(x[0]) else np.asarray(x, dtype=float)
-
-
-def _note_1dof(k: dict[str, Any], conditions: list[str], truth: str, paper: str) -> str | None:
-    if truth == paper:
-        if bool(k["same_reference"]) and ("8a" in conditions):
-            return ("conditions 8a and 9a coincide here (f = k): P_of = P_if is the common factor that the "
-                    "paper discards; no singularity by the rank truth")
-        return None
-    parts = [f"the pole conditions give type {paper}, the rank truth of the loop equations gives {truth}"]
-    if bool(k["undetermined"]):
-        parts.append("a pole of the relation is not determined (its Kennedy great circles coincide)")
-    if bool(k["same_reference"]) and "8a" in conditions:
-        parts.append("P_of = P_if (8a = 9a for f = k) is the paper's discarded common factor")
-    elif conditions:
-        parts.append(
-            "condition(s) " + ", ".join(conditions) + " hold as pole coincidences in a degenerate Kennedy "
-            "triple, which does not by itself lock the input or the output"
-        )
-    else:
-        parts.append("no pole coincidence holds, yet the loop equations lose rank")
-    return "; ".join(parts) + "; the rank truth decides"
-
-
-def single_dof_result(k: dict[str, Any], input_joint: str, tol: float = TOL) -> SingleDofResult:
-    """Build the result value of one pose from a :func:`single_dof_kernel` output (batch shape ())."""
-    measures = {name: float(k[f"measure_{name}"]) for name in CONDITIONS_1DOF}
-    measures["rank_I"] = float(k["rank_I"])
-    measures["rank_II"] = float(k["rank_II"])
-    conditions = [name for name in CONDITIONS_1DOF if measures[name] <= tol]
-    truth = TYPE_NAMES[int(k["type"])]
-    if not bool(k["applicable"]):
-        note = ("the pole relation needs the output link o, the input link i and its reference f distinct, "
-                "with k != i and o != f; here only the rank truth of the loop equations applies")
-        sing = Singularity(truth, [], {"rank_I": measures["rank_I"], "rank_II": measures["rank_II"]}, None, note)
-    else:
-        paper = TYPE_NAMES[int(k["paper_type"])]
-        sing = Singularity(truth, conditions, measures, paper, _note_1dof(k, conditions, truth, paper))
-    poles = {name: _vec(k[name]) for name in ("P_if", "P_ok", "P_ik", "P_kf", "P_oi", "P_of")}
-    return SingleDofResult(
-        input_joint, _f(k["ratio"]), _f(k["ratio_poles"]), _f(k["ratio_velocity"]), _f(k["a"]), _f(k["b"]), poles, sing
-    )
-
-
-
-def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_joint: str | None = None,
-                       locked: Sequence[str] = (), tol: float = TOL) -> SingleDofResult:
-    """Relation and singularity of a single-dof mechanism (or sub-mechanism) at one pose.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    axes : array_like, shape (J, 3), optional
-    input_joint : str, optional
-        Default: the mechanism's only input.
-    locked : sequence of str
-        Joints held fixed.
-    tol : float
-        Tolerance on the measures.
-
-    Returns
-    -------
-    SingleDofResult
-
-    Examples
-    --------
-    >>> from spherikin.spec import load_mechanism
-    >>> r = analyze_single_dof(load_mechanism("four-bar"))
-    >>> r.singularity.type
-    'none'
-    """
-    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
-    input_joint = input_joint or mech.inputs[0]
-    k = single_dof_kernel(mech, axes, input_joint, locked, tol)
-    return single_dof_result(k, input_joint, tol)
-
-
 # ---------------------------------------------------------------------- n-dof
 @dataclass(frozen=True)
 class SubMechanism:
@@ -498,113 +261,3 @@ class MultiDofResult:
     singularity: Singularity
 
 
-def multi_dof_kernel(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> dict[str, Any]:
-    """Batched n-dof analysis: sub-mechanism kernels, statement measures, types.
-
-    Returns
-    -------
-    dict with ``sub`` (list of single-dof kernel dicts, one per input), ``measure_1a``,
-    ``measure_1b``, ``measure_2``, ``measure_3``, ``rank_I``, ``rank_II`` (...),
-    ``type`` and ``paper_type`` (int8 codes).
-    """
-    axes = np.asarray(axes, dtype=float)
-    subs = []
-    for name in mech.inputs:
-        locked = [other for other in mech.inputs if other != name]
-        subs.append(single_dof_kernel(mech, axes, name, locked, tol))
-    same = [bool(np.all(s["same_reference"])) for s in subs]
-    # a_i = 0: (8b), and (8a) unless it is the discarded common factor (f = k)
-    m1a = np.min(np.stack([s["measure_8b"] if sm else np.minimum(s["measure_8a"], s["measure_8b"])
-                           for s, sm in zip(subs, same)], -1), axis=-1)
-    m2 = np.min(np.stack([s["measure_9b"] if sm else np.minimum(s["measure_9a"], s["measure_9b"])
-                          for s, sm in zip(subs, same)], -1), axis=-1)
-    undetermined = np.any(np.stack([s["undetermined"] for s in subs], -1), axis=-1)
-    m1a = np.where(undetermined, 0.0, m1a)
-    m2 = np.where(undetermined, 0.0, m2)
-    p = [np.nan_to_num(s["P_ok"], nan=0.0) for s in subs]
-    n = len(subs)
-    if n >= 2:
-        m3 = np.max(np.stack([_sine(p[u], p[v]) for u, v in combinations(range(n), 2)], -1), axis=-1)
-    else:
-        m3 = np.ones(axes.shape[:-2])
-    if n >= 3:
-        # Distance (sine) of one P_i from the great circle through the other two, taking the
-        # best-conditioned circle of each triple: |det[P_u, P_v, P_w]| / max |P_x x P_y|.
-        # Unlike the bare determinant it stays of the order of the P_i's spread near their
-        # coincidence (statement 3), where the determinant is only quadratically small.
-        triples = []
-        for u, v, w_ in combinations(range(n), 3):
-            spread = np.max(np.stack([_sine(p[u], p[v]), _sine(p[v], p[w_]), _sine(p[w_], p[u])], -1), axis=-1)
-            det = np.abs(geometry.triple_product(p[u], p[v], p[w_]))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                triples.append(np.where(spread > 0, det / np.where(spread > 0, spread, 1.0), 0.0))
-        m1b = np.min(np.stack(triples, -1), axis=-1)
-    else:
-        m1b = np.ones(axes.shape[:-2])
-    all_coeffs_nonzero = (m1a > tol) & (m2 > tol)
-    holds_1a, holds_2, holds_3 = m1a <= tol, m2 <= tol, (m3 <= tol) & (n >= 2)
-    holds_1b = (m1b <= tol) & (n >= 3) & all_coeffs_nonzero & ~holds_3
-    paper_i = holds_1a | holds_1b
-    paper_ii = holds_2 | holds_3
-    rank_i, rank_ii = rank_measures(mech, axes, mech.inputs, (), tol)
-    return {
-        "sub": subs,
-        "measure_1a": m1a, "measure_1b": m1b, "measure_2": m2, "measure_3": m3,
-        "holds_1a": holds_1a, "holds_1b": holds_1b, "holds_2": holds_2, "holds_3": holds_3,
-        "rank_I": rank_i, "rank_II": rank_ii,
-        "type": type_code(rank_i <= tol, rank_ii <= tol),
-        "paper_type": type_code(paper_i, paper_ii),
-    }
-
-
-def analyze_multi_dof(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL) -> MultiDofResult:
-    """Statements 1-3 of Section 6 and the rank truth of an n-dof mechanism at one pose.
-
-    Returns
-    -------
-    MultiDofResult
-    """
-    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
-    k = multi_dof_kernel(mech, axes, tol)
-    subs = tuple(
-        SubMechanism(name, tuple(o for o in mech.inputs if o != name), single_dof_result(s, name, tol))
-        for name, s in zip(mech.inputs, k["sub"])
-    )
-    applicable = [name for name in STATEMENTS_NDOF
-                  if not (name == "1b" and len(mech.inputs) < 3) and not (name == "3" and len(mech.inputs) < 2)]
-    measures = {name: float(k[f"measure_{name}"]) for name in applicable}
-    measures["rank_I"] = float(k["rank_I"])
-    measures["rank_II"] = float(k["rank_II"])
-    conditions = [name for name in STATEMENTS_NDOF if bool(k[f"holds_{name}"])]
-    truth, paper = TYPE_NAMES[int(k["type"])], TYPE_NAMES[int(k["paper_type"])]
-    note = None
-    if not all(bool(s["applicable"]) for s in k["sub"]):
-        note = ("the pole relation does not apply to every sub-mechanism (see their notes); "
-                "only the rank truth of the loop equations applies")
-        return MultiDofResult(subs, Singularity(truth, [], {n: measures[n] for n in ("rank_I", "rank_II")}, None, note))
-    if truth != paper:
-        note = (f"statements 1-3 give type {paper}, the rank truth of the loop equations gives {truth}; "
-                + ("conditions " + ", ".join(conditions) + " hold" if conditions else "no statement holds")
-                + " (see the submechanisms' notes); the rank truth decides")
-    return MultiDofResult(subs, Singularity(truth, conditions, measures, paper, note))
-
-
-def submechanism_dict(mech: Mechanism, sub: SubMechanism) -> dict[str, Any]:
-    """JSON form of one sub-mechanism (DESIGN.md's ``submechanisms`` entries)."""
-    from .poles import instant_poles
-
-    r = sub.result
-    return {
-        "input": sub.input,
-        "locked": list(sub.locked),
-        "pole": None if sub.pole is None else [float(c) for c in sub.pole],
-        "H": None if sub.h_pole is None else [float(c) for c in sub.h_pole],
-        "ratio": r.ratio,
-        "type": r.singularity.type,
-        "conditions": r.singularity.conditions,
-        "measures": {k: float(v) for k, v in r.singularity.measures.items()},
-        "paper_type": r.singularity.paper_type,
-        "note": r.singularity.note,
-        "relation": r.relation_dict(),
-        "poles": instant_poles(mech, locked=sub.locked).as_list(),
-    }

@@ -20,11 +20,10 @@ from numpy.typing import NDArray
 
 from .. import geometry
 from ..model import Mechanism
+from ..tolerances import RANK_TOL
 
 FloatArray = NDArray[np.float64]
 
-#: Singular values below this count as zero in rank decisions (dimensionless: axes are unit).
-RANK_TOL = 1e-9
 
 
 def loop_equations(mech: Mechanism, axes: FloatArray | None = None) -> FloatArray:
@@ -114,20 +113,28 @@ class VelocityAnalysis:
     ----------
     singular_values : ndarray, shape (J,)
         Of the constraint matrix (loop equations, plus locked joints), descending, padded.
-    motions : ndarray, shape (J, d)
-        Orthonormal basis of the joint-rate null space; d is the instantaneous dof.
+    basis : ndarray, shape (J, J)
+        Its right singular vectors (columns, in the order of `singular_values`).
+    rank : int
+        The number of singular values above the tolerance.
     link_map : ndarray, shape (L, 3, J)
         Joint rates -> link angular velocities (frame coordinates).
     """
 
     singular_values: FloatArray
-    motions: FloatArray
+    basis: FloatArray
+    rank: int
     link_map: FloatArray
+
+    @property
+    def motions(self) -> FloatArray:
+        """Orthonormal basis of the joint-rate null space, shape (J, d)."""
+        return self.basis[:, self.rank:]
 
     @property
     def dof(self) -> int:
         """Instantaneous degrees of freedom (dimension of the null space)."""
-        return int(self.motions.shape[1])
+        return len(self.singular_values) - self.rank
 
     def relative(self, a: int, b: int) -> FloatArray:
         """Angular velocities of link a relative to link b over the motion basis.
@@ -167,12 +174,8 @@ def velocity_analysis(
     1
     """
     axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
-    m = loop_equations(mech, axes)
-    if locked:
-        m = np.concatenate([m, selector(mech, locked)], axis=0)
-    s, v = padded_svd(m)
-    rank = int(np.sum(s > tol))
-    return VelocityAnalysis(s, v[:, rank:], link_velocity_map(mech, axes))
+    s, v = padded_svd(constraint_matrix(mech, axes, locked))
+    return VelocityAnalysis(s, v, int(np.sum(s > tol)), link_velocity_map(mech, axes))
 
 
 def instantaneous_dof(mech: Mechanism, axes: FloatArray | None = None, tol: float = RANK_TOL) -> int:

@@ -1,0 +1,29 @@
+"""The named tolerances of the analysis, in one place.
+
+Every executor of the analysis (the NumPy reference and the compiled kernel of
+:mod:`spherikin.backends`) and every single-pose function reads these; none writes its own
+literal. All are dimensionless: axes and poles are unit vectors, so a sine, a singular
+value or a determinant of unit columns compares directly with them.
+"""
+
+from __future__ import annotations
+
+#: Default tolerance of the singularity conditions: a measure (8a..9b, 1a..3, rank_I,
+#: rank_II) at or below it holds.
+TOL = 1e-9
+#: Singular values at or below this count as zero in rank decisions (instantaneous dof,
+#: idle motions, undetermined poles).
+RANK_TOL = 1e-9
+#: Sine between two Kennedy great circles (or between the two poles that fix one) below
+#: which the construction of a secondary pole leaves it undetermined.
+KENNEDY_TOL = 1e-10
+#: The three poles of a Kennedy triple coincide (no great circle through them) where the
+#: largest cross product of two of them is at or below this.
+TRIPLE_TOL = 1e-14
+#: Which antipode is on the positive shell is decided by the first coordinate of x, y, z
+#: whose magnitude exceeds this.
+SHELL_ATOL = 1e-12
+#: The compiled kernel hands a pose to the NumPy reference where the smallest singular
+#: value of [C; e_in] (or of [C; E]) is at or below this: near a jump of the instantaneous
+#: dof, where the reference's rank decisions matter.
+CERTIFY = 1e-6
