@@ -31,6 +31,7 @@ LAYERS: dict[str, int] = {
     "designs": 10,
     "plot": 11,
     "cli": 12,
+    "api": 13,
     "": 13,
 }
 

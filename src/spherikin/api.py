@@ -1,0 +1,208 @@
+"""The public entry points of spherikin, one per task a user has.
+
+Everything here is re-exported by :mod:`spherikin` (``import spherikin``): load a
+mechanism, analyse one pose, solve a pose, trace a path, list the assembly modes, sweep
+one input, map two, and run a design grid. Angles are radians unless a keyword says
+otherwise (``degrees=True``); the NetCDF datasets keep degrees in their coordinates, as
+the command line does.
+
+Examples
+--------
+>>> import math, spherikin
+>>> mech = spherikin.load_mechanism("four-bar")
+>>> spherikin.analyze(mech, {"A": math.radians(30)}).singularity.type
+'none'
+>>> path = spherikin.trace(mech, {"A": [0.0, 0.1, 0.2]})
+>>> path.type
+('none', 'none', 'none')
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from numpy.typing import ArrayLike
+
+from .analysis import PathAnalysis, analyze_path, check_tol
+from .designs import DesignSpec, default_inputs, parse_parameter, run_design
+from .errors import InputError
+from .model import Mechanism
+from .position import AssemblyModes, find_assembly_modes, trace_path
+from .sweeps import Axis, run, spec_from_ranges
+from .tolerances import TOL
+
+Range = tuple[float, float, float]
+
+
+def trace(mech: Mechanism, path: Mapping[str, ArrayLike], *, tol: float = TOL,
+          progress: Callable[[int, int], None] | None = None) -> PathAnalysis:
+    """Follow a path of inputs on the branch of the file's pose and analyse every step.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    path : mapping of str to array_like, shape (n,)
+        Input joint -> offsets from the file's pose per step (radians); inputs not named
+        stay at 0.
+    tol : float
+        Tolerance of the singularity conditions.
+    progress : callable (done, total), optional
+        Called as the path is followed, then as the steps are analysed.
+
+    Returns
+    -------
+    PathAnalysis
+        ``path`` (the poses: :class:`~spherikin.position.PathResult`, with the dead
+        centres met), and per step ``ratio``, ``type`` and ``error``.
+    """
+    check_tol(tol)
+    return analyze_path(mech, trace_path(mech, path, progress=progress), tol, progress=progress)
+
+
+def modes(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, method: str = "auto",
+          seed: int | None = 0) -> AssemblyModes:
+    """Every assembly mode (pose) of the mechanism for given inputs.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    inputs : mapping of str to float, optional
+        Input joint -> offset from the file's pose (radians); default the file's inputs.
+    method : {"auto", "closed form", "numeric"}
+    seed : int or None
+        Seed of the numeric multi-start search.
+
+    Returns
+    -------
+    AssemblyModes
+    """
+    return find_assembly_modes(mech, dict(inputs or {}), method=method, seed=seed)  # type: ignore[arg-type]
+
+
+def _degrees(ranges: Mapping[str, Sequence[float]], degrees: bool, argument: str) -> dict[str, Range]:
+    out: dict[str, Range] = {}
+    for name, r in ranges.items():
+        values = tuple(float(v) for v in r)
+        if len(values) != 3:
+            raise InputError(f"expected (start, stop, step), got {tuple(r)!r}", argument, key=name)
+        out[name] = values if degrees else tuple(math.degrees(v) for v in values)  # type: ignore[assignment]
+    return out
+
+
+def sweep(mech: Mechanism, ranges: Mapping[str, Sequence[float]], *, held: Mapping[str, float] | None = None,
+          degrees: bool = False, branch: int | None = None, tol: float = TOL,
+          out: str | os.PathLike[str] | None = None, resume: bool = False, curves: bool = True,
+          progress: Callable[[str, int, int], None] | None = None) -> Any:
+    """Sweep one input (or map two) on one assembly branch and locate every singularity.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    ranges : mapping of str to (start, stop, step)
+        The swept inputs, one (a sweep) or two (a map), as offsets from the file's pose;
+        the stop is included.
+    held : mapping of str to float, optional
+        Offsets of the other inputs.
+    degrees : bool
+        `ranges` and `held` are in degrees (default radians).
+    branch : int, optional
+        Closed-form assembly mode (default: the file's).
+    tol : float
+    out : path, optional
+        Also write the dataset there (NetCDF), with checkpoints; see `resume`.
+    resume : bool
+        Complete an interrupted `out`.
+    curves : bool
+        Trace the singularity curves of a map.
+    progress : callable (stage, done, total), optional
+
+    Returns
+    -------
+    xarray.Dataset
+        The layout of docs/json.md, "Sweep, map and design files".
+
+    Examples
+    --------
+    >>> import spherikin
+    >>> ds = spherikin.sweep(spherikin.load_mechanism("four-bar"), {"A": (-180, 180, 10)}, degrees=True)
+    >>> ds["ratio"].shape
+    (37,)
+    """
+    check_tol(tol)
+    deg = _degrees(ranges, degrees, "ranges")
+    hold = {k: (float(v) if degrees else math.degrees(float(v))) for k, v in (held or {}).items()}
+    return run(mech, spec_from_ranges(deg, hold, tol, branch), out, resume=resume, progress=progress, curves=curves)
+
+
+def map(mech: Mechanism, ranges: Mapping[str, Sequence[float]], **options: Any) -> Any:
+    """The singularity map of two inputs: :func:`sweep` with two ranges (and its options).
+
+    Raises
+    ------
+    InputError
+        Unless exactly two inputs are swept.
+    """
+    if len(ranges) != 2:
+        raise InputError(f"a map sweeps two inputs, got {len(ranges)}", "ranges")
+    return sweep(mech, ranges, **options)
+
+
+def design(mech: Mechanism, parameters: Mapping[str, Sequence[float]],
+           inputs: Mapping[str, Sequence[float]] | None = None, *, degrees: bool = False, tol: float = TOL,
+           step: float | None = None, out: str | os.PathLike[str] | None = None, scheduler: Any = "inline",
+           chunk: int = 8, resume: bool = False, progress: Callable[[int, int], None] | None = None) -> Any:
+    """A design grid: for every combination of joint-axis angles, the singularity-free
+    range of each input (dask.distributed where a scheduler is given).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    parameters : mapping of str to (start, stop, step)
+        ``"JOINT.polar"`` or ``"JOINT.azimuth"`` -> the range of that spherical angle of
+        the joint's axis in the file's pose.
+    inputs : mapping of str to (start, stop, step), optional
+        The range swept per design (it must contain 0); default every input over a full
+        turn in steps of `step`.
+    degrees : bool
+        Angles in degrees (default radians).
+    tol : float
+    step : float, optional
+        Step of the default input ranges (default 2 degrees).
+    out : path, optional
+    scheduler : str, distributed.Client, None or "inline"
+        ``"inline"`` (default) runs here; None starts a LocalCluster; an address or a
+        client uses that cluster.
+    chunk : int
+        Designs per task.
+    resume : bool
+    progress : callable (done, total), optional
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    check_tol(tol)
+    params = tuple(parse_parameter(f"{name}={a!r}:{b!r}:{c!r}", mech)
+                   for name, (a, b, c) in _degrees(parameters, degrees, "parameters").items())
+    given = {n: Axis(n, *r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
+    step_deg = 2.0 if step is None else (float(step) if degrees else math.degrees(float(step)))
+    spec = DesignSpec(params, default_inputs(mech, given, step_deg), tol)
+    return run_design(mech, spec, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
+
+
+def open_dataset(path: str | os.PathLike[str]) -> Any:
+    """Open a sweep, map or design file lazily (xarray with dask chunks).
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    from .sweeps import open_dataset as _open
+
+    return _open(path)
+
+
+__all__ = ["design", "map", "modes", "open_dataset", "sweep", "trace"]
