@@ -94,7 +94,7 @@ class Topology:
 
 
 def four_bar_file(name: str = "test four-bar") -> dict[str, Any]:
-    """The file form of DESIGN.md's example four-bar (a fresh dict each call)."""
+    """The file form of the example four-bar of docs/file-format.md (a fresh dict each call)."""
     return {
         "spherikin": 1,
         "name": name,

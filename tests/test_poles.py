@@ -292,7 +292,7 @@ def test_four_bar_with_coincident_coupler_axes_b_and_c() -> None:
 
 # ---------------------------------------------------------------------- n-dof and locked joints
 def test_five_bar_top_level_poles() -> None:
-    """2 dof: poles of links not joined to each other depend on the input rates (DESIGN.md)."""
+    """2 dof: poles of links not joined to each other depend on the input rates (docs/json.md)."""
     rng = np.random.default_rng(SEED)
     for _ in range(20):
         mech = random_five_bar(rng)

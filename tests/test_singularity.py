@@ -161,7 +161,7 @@ def test_batched_equals_looped():
 
 
 def test_erratum_equation_7_is_not_an_identity():
-    """Eq. (7) as printed: a = b whenever f = k, and a x w_if != b x w_ok (NOTES.md)."""
+    """Eq. (7) as printed: a = b whenever f = k, and a x w_if != b x w_ok (docs/method.md)."""
     rng = np.random.default_rng(11)
     mech = _mech(*FOUR_BAR, ("3", "0"))
     axes = random_axes(rng, 4)

@@ -193,17 +193,14 @@ def single_dof_kernel(
     p_if, p_ok, p_oi, p_of = pole(i, f), pole(o, k), pole(o, i), pole(o, f)
     p_ik = p_if if same_fk else pole(i, k)
     p_kf = np.full_like(p_if, np.nan) if same_fk else pole(k, f)
-    a, b, factors = _coefficients(p_if, p_ok, p_ik, p_kf, p_oi, p_of, same_fk)
+    a, b = _coefficients(p_if, p_ok, p_ik, p_kf, p_oi, p_of, same_fk)
 
     in_sign = geometry.positive_shell_sign(axes[..., rel.joint, :])
-    degenerate = np.any(np.isnan(factors), axis=-1) | (np.min(np.abs(np.nan_to_num(factors, nan=0.0)), axis=-1) <= tol)
+    # The relation gives a value where b is not 0 and a is determined (a = 0 at type I
+    # gives the ratio 0); where b vanishes or a pole is missing it gives none.
     denominator_ok = np.abs(np.nan_to_num(b, nan=0.0)) > tol
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio_poles = np.where(denominator_ok & ~np.isnan(a), a / np.where(denominator_ok, b, 1.0) * in_sign, np.nan)
-    # Where the relation's Kennedy triples degenerate only in the numerator (a = 0, type I),
-    # the ratio is 0; where b or a triple degenerates, the relation gives no value.
-    ratio_poles = np.where(degenerate & ~(np.abs(np.nan_to_num(a, nan=1.0)) <= tol),
-                           np.where(denominator_ok, ratio_poles, np.nan), ratio_poles)
 
     # velocity ratio (truth)
     wok = w[..., o, :, :] - w[..., k, :, :]
@@ -253,13 +250,13 @@ def single_dof_kernel(
 
 
 def _coefficients(p_if: FloatArray, p_ok: FloatArray, p_ik: FloatArray, p_kf: FloatArray, p_oi: FloatArray,
-                  p_of: FloatArray, same_fk: bool) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """a, b of a w_if = b w_ok and the factors they are products of (..., m)."""
+                  p_of: FloatArray, same_fk: bool) -> tuple[FloatArray, FloatArray]:
+    """a, b of the coefficient form a w_if = b w_ok (signed sines on Kennedy circles)."""
     n_oif = _triple_normal(p_oi, p_if, p_of)
     if same_fk:
         a = _signed_sine(p_if, p_oi, n_oif)
         b = _signed_sine(p_of, p_oi, n_oif)
-        return a, b, np.stack([a, b], axis=-1)
+        return a, b
     n_okf = _triple_normal(p_of, p_ok, p_kf)
     n_ikf = _triple_normal(p_if, p_ik, p_kf)
     n_oik = _triple_normal(p_oi, p_ik, p_ok)
@@ -273,7 +270,7 @@ def _coefficients(p_if: FloatArray, p_ok: FloatArray, p_ik: FloatArray, p_kf: Fl
     use1 = q1 >= q2
     a = np.where(use1, f1[0] * f1[1], f2[0] * f2[1])
     b = np.where(use1, f1[2] * f1[3], f2[2] * f2[3])
-    return a, b, np.where(use1[..., None], np.stack(f1, -1), np.stack(f2, -1))
+    return a, b
 
 
 def _sub_of(mech: Mechanism, input_joint: str, locked: tuple[str, ...]) -> SubPlan:

@@ -216,7 +216,7 @@ class Pole:
     discrepancy: float | None = None
 
     def as_dict(self) -> dict:
-        """JSON form of DESIGN.md: links, point, primary, determined (plus source)."""
+        """JSON form (docs/json.md): links, point, primary, determined, source."""
         return {
             "links": list(self.links),
             "point": None if self.point is None else [float(c) for c in self.point],
@@ -255,7 +255,7 @@ class InstantPoles:
         return max((p.discrepancy for p in self.poles if p.discrepancy is not None), default=0.0)
 
     def as_list(self) -> list[dict]:
-        """JSON list of DESIGN.md's ``poles``."""
+        """The ``poles`` list of ``analyze --json`` (docs/json.md)."""
         return [p.as_dict() for p in self.poles]
 
 

@@ -5,7 +5,7 @@ Single-dof mechanisms (paper Sections 4-5)
 For input link i relative to f (the input joint's links) and output link o relative to
 k (the file's ``output``), write w_mn for the rate about the unit pole P_mn (positive
 shell), so that omega_mn = w_mn P_mn. The paper's Eq. (2) with a, b of Eq. (7), read as
-3-D cross products, is not an identity (NOTES.md; ``docs/method.md`` gives the
+3-D cross products, is not an identity (``docs/method.md`` gives the
 counter-example). What holds is the three-link relation, for any three links x, y, z
 (their poles on one great circle by Kennedy's theorem)::
 

@@ -1,7 +1,7 @@
 """Velocity analysis: the loop equations, their null space, relative angular velocities.
 
 For joint axes u_j (unit, frame coordinates) and joint rates thetadot_j, each
-independent loop gives three scalar equations (NOTES.md, "Independent truth")::
+independent loop gives three scalar equations (``docs/method.md``, section 2)::
 
     sum_j s_j thetadot_j u_j = 0        (s_j = +1 / -1 by the loop's direction)
 
