@@ -88,3 +88,32 @@ def test_the_engine_is_chosen_in_one_place() -> None:
     assert use_compiled(mech, compiled_backend.MIN_BATCH) and not use_compiled(mech, compiled_backend.MIN_BATCH - 1)
     with pytest.raises(InputError, match="engine: expected 'auto', 'compiled' or 'numpy', got 'gpu'"):
         use_compiled(mech, 1, "gpu")
+
+
+def test_compiled_scalar_helpers_equal_their_numpy_twins() -> None:
+    """numba cannot call :mod:`spherikin.geometry`; its scalar copies must agree with it."""
+    from spherikin.backends import jit
+    from spherikin.backends.closed_form import _rodrigues
+    from spherikin.kinematics.singularity import _signed_sine, _sine, _triple_normal
+
+    rng = np.random.default_rng(8)
+    points = geometry.normalize(rng.normal(size=(201, 3)))
+    special = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1e-13, -1.0, 0.0], [-1e-11, 0.5, 0.0]])
+    for p in np.concatenate([points, special]):
+        assert jit.shell_sign(*p) == geometry.positive_shell_sign(p)
+        out = np.empty(3)
+        jit.set_shell(out, *p)
+        np.testing.assert_array_equal(out, geometry.to_positive_shell(p) + 0.0)
+    for p, q, r in points.reshape(-1, 3, 3):
+        near = geometry.normalize(p + 1e-15 * q)  # a nearly coincident pair
+        for a, b, c in ((p, q, r), (p, near, r), (p, p, p)):
+            out = np.empty(3)
+            jit.triple_normal(a, b, c, out)
+            np.testing.assert_allclose(out, _triple_normal(a, b, c), rtol=0, atol=1e-15)
+        n = _triple_normal(p, q, r)
+        assert jit.sine3(p, q) == pytest.approx(float(_sine(p, q)), abs=1e-15)
+        assert jit.ssine(p, q, n) == pytest.approx(float(_signed_sine(p, q, n)), abs=1e-15)
+    for axis, angle in zip(points[:50], rng.uniform(-4, 4, 50)):
+        out = np.empty((3, 3))
+        _rodrigues(*axis, angle, out)
+        np.testing.assert_allclose(out, geometry.rotation_matrix(axis, angle), atol=1e-14)

@@ -1,316 +1,59 @@
-"""Compiled fast paths for batched sweeps: closed-form poses and the analysis kernel.
+"""The compiled executor of the analysis plan: pose by pose, in parallel, no temporaries.
 
 Profile (``benchmarks/profile_kernel.py``): the NumPy kernels of
-:mod:`spherikin.singularity` spend three quarters of their time in batched
+:mod:`spherikin.backends.reference` spend three quarters of their time in batched
 ``numpy.linalg.svd`` calls on tiny matrices (four per pose of a four-bar: the null space
 of the loop equations and three for the rank truth), whose per-matrix LAPACK overhead
 dominates, and the rest in (..., 3) temporaries; the dyad closed form of
 :mod:`spherikin.position` likewise in einsum/matmul on (..., 3, 3) stacks. Here the
 same computations run pose by pose in compiled loops (numba), with no temporaries:
 
-* :func:`closed_form_poses`: the dyad closed form of a
-  :class:`~spherikin.position.DyadPlan` for one assembly mode (same formulas and branch
-  labels as :func:`spherikin.position.closed_form_modes`).
 * :func:`analysis_kernel`: ratio, every measure, rank truth, types, for any mechanism
   with the spherical Gruebler count (any topology; the plan is built from the model),
   and the signed-measure data of :mod:`spherikin.sweeps` (W and det([C; E])).
 
-The null space comes from a Householder QR of C^T; the rank measures, smallest singular
-values of [C; X], from the Gram matrix of [C; X] in the basis of that QR (Householder
-tridiagonalisation, Laguerre's method), or, where they are below 1e-2, from one-sided
-Jacobi (to the absolute accuracy of LAPACK's). Each pose is *certified*: the kernel
+The linear algebra is that of :mod:`spherikin.backends.linalg`; the compiled closed form
+of the poses is :mod:`spherikin.backends.closed_form`. Each pose is *certified*: the kernel
 flags a pose where sigma_min([C; e_in]) <= ``CERTIFY`` (near a jump of the
 instantaneous dof or an idle motion, where the NumPy kernel's decisions on singular
 values matter); flagged poses are recomputed by the NumPy kernel, so the results equal
 it to rounding everywhere. Without numba installed everything falls back to NumPy.
 """
 
+
 from __future__ import annotations
 
 import math
 from functools import lru_cache
-from itertools import combinations, product
+from itertools import combinations
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Mechanism
-from ..position import closed_form_modes, dyad_plan
-from ..tolerances import CERTIFY, KENNEDY_TOL, SHELL_ATOL, TRIPLE_TOL
+from ..tolerances import CERTIFY, KENNEDY_TOL
+from .closed_form import closed_form_poses, file_mode, mode_signs
+from .jit import (
+    HAVE_NUMBA,
+    MIN_BATCH,
+    SERIAL_BELOW,
+    njit,
+    prange,
+    set_shell,
+    shell_sign,
+    sine3,
+    ssine,
+    triple_normal,
+)
+from .linalg import _householder, _rank_measure, _to_q_basis
 from .plan import AnalysisPlan, analysis_plan
 
 FloatArray = NDArray[np.float64]
 
-#: Below this many poses the NumPy kernels are used (no compilation needed).
-MIN_BATCH = 2048
-#: Below this many poses the compiled kernels run on one thread (no thread start-up).
-SERIAL_BELOW = 512
+__all__ = ["HAVE_NUMBA", "MIN_BATCH", "analysis_kernel", "available", "closed_form_poses", "file_mode",
+           "mode_signs", "plan_tables"]
 
-try:  # numba is optional (the ``sweep`` extra)
-    import numba as _nb
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised where numba is missing
-    _nb = None  # type: ignore[assignment]
-    HAVE_NUMBA = False
-
-
-def _njit(*args: Any, **kwargs: Any) -> Any:
-    if not HAVE_NUMBA:
-        def deco(f: Any) -> Any:
-            return f
-        return deco
-    # error_model numpy: a division by zero gives inf/NaN (flagged downstream), never an exception
-    return _nb.njit(*args, cache=True, error_model="numpy", **kwargs)  # type: ignore[call-overload]
-
-
-def _prange(n: int) -> Any:
-    return range(n)
-
-
-if HAVE_NUMBA:
-    _prange = _nb.prange  # type: ignore[assignment]
-
-
-# ====================================================================== closed form
-def mode_signs(mech: Mechanism) -> tuple[tuple[float, ...], ...] | None:
-    """The sign patterns of the closed-form modes, in the order of ``closed_form_modes``.
-
-    Returns
-    -------
-    tuple of tuple of float, or None
-        None where the mechanism has no dyad plan.
-    """
-    plan = dyad_plan(mech)
-    if plan is None:
-        return None
-    return tuple(product((1.0, -1.0), repeat=len(plan.dyads)))
-
-
-def file_mode(mech: Mechanism) -> int | None:
-    """Index of the closed-form mode of the file's pose (None: no plan, or at a fold)."""
-    modes = closed_form_modes(mech, {mech.inputs[0]: 0.0}) if mech.inputs else None
-    return None if modes is None else modes.file_mode
-
-
-@lru_cache(maxsize=64)
-def _dyad_tables(mech: Mechanism) -> tuple[Any, ...]:
-    """Index tables of the dyad plan for the compiled closed form (cached)."""
-    plan = dyad_plan(mech)
-    assert plan is not None
-    jl = mech.topology.joint_links
-    body = np.array(plan.body_of_link, dtype=np.int64)
-    pos = {j: k for k, j in enumerate(mech.input_indices)}
-    inner = np.array([[j, parent, child, pos[j]] for j, parent, child, _s in plan.inner], dtype=np.int64).reshape(-1, 4)
-    inner_sign = np.array([s for *_r, s in plan.inner], dtype=float)
-
-    def side(j: int, b: int) -> int:
-        return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
-
-    def other(j: int, b: int) -> int:
-        return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
-
-    rows = []
-    for d in plan.dyads:
-        kp, kq = other(d.p, d.x), other(d.q, d.y)
-        rows.append([d.p, d.m, d.q, d.x, d.y, kp, kq, side(d.p, d.x), side(d.m, d.x), side(d.q, d.y),
-                     side(d.m, d.y)])
-    dyads = np.array(rows, dtype=np.int64).reshape(-1, 11)
-    carrier = np.ascontiguousarray(mech.topology.carrier, dtype=np.int64)
-    return (body, inner, inner_sign, dyads, carrier, len(plan.roots))
-
-
-@_njit(inline="always")
-def _rodrigues(a0: float, a1: float, a2: float, angle: float, out: Any) -> None:
-    c, s = math.cos(angle), math.sin(angle)
-    t = 1.0 - c
-    out[0, 0] = c + t * a0 * a0
-    out[0, 1] = t * a0 * a1 - s * a2
-    out[0, 2] = t * a0 * a2 + s * a1
-    out[1, 0] = t * a1 * a0 + s * a2
-    out[1, 1] = c + t * a1 * a1
-    out[1, 2] = t * a1 * a2 - s * a0
-    out[2, 0] = t * a2 * a0 - s * a1
-    out[2, 1] = t * a2 * a1 + s * a0
-    out[2, 2] = c + t * a2 * a2
-
-
-@_njit(inline="always")
-def _matvec(r: Any, v: Any, out: Any) -> None:
-    for i in range(3):
-        out[i] = r[i, 0] * v[0] + r[i, 1] * v[1] + r[i, 2] * v[2]
-
-
-@_njit(inline="always")
-def _frame(p: Any, m: Any, out: Any) -> None:
-    """Columns p, unit(m - (m.p) p), p x that (position._frame_of)."""
-    d = m[0] * p[0] + m[1] * p[1] + m[2] * p[2]
-    e0, e1, e2 = m[0] - d * p[0], m[1] - d * p[1], m[2] - d * p[2]
-    n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    e0, e1, e2 = e0 / n, e1 / n, e2 / n
-    out[0, 0], out[1, 0], out[2, 0] = p[0], p[1], p[2]
-    out[0, 1], out[1, 1], out[2, 1] = e0, e1, e2
-    out[0, 2] = p[1] * e2 - p[2] * e1
-    out[1, 2] = p[2] * e0 - p[0] * e2
-    out[2, 2] = p[0] * e1 - p[1] * e0
-
-
-@_njit
-def _closed_form_block(blk: int, n_blocks: int, vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any,
-                       dyads: Any, signs: Any, carrier: Any, n_bodies: int, out: Any,
-                       disc_out: Any) -> None:  # pragma: no cover
-    """Poses blk, blk + n_blocks, ... of the dyad closed form (serial)."""
-    n = vec.shape[0]
-    n_links = body.shape[0]
-    n_j = axes0.shape[0]
-    rel = np.empty((n_links, 3, 3))
-    rb = np.empty((n_bodies, 3, 3))
-    local = np.empty((3, 3))
-    tmp = np.empty((3, 3))
-    f1 = np.empty((3, 3))
-    f2 = np.empty((3, 3))
-    p = np.empty(3)
-    q = np.empty(3)
-    px = np.empty(3)
-    mx = np.empty(3)
-    qy = np.empty(3)
-    my = np.empty(3)
-    v1 = np.empty(3)
-    mm = np.empty(3)
-    for e in range(blk, n, n_blocks):
-        for l_ in range(n_links):
-            for i in range(3):
-                for j in range(3):
-                    rel[l_, i, j] = 1.0 if i == j else 0.0
-        for t in range(inner.shape[0]):
-            jt, parent, child, k = inner[t, 0], inner[t, 1], inner[t, 2], inner[t, 3]
-            _rodrigues(axes0[jt, 0], axes0[jt, 1], axes0[jt, 2], inner_sign[t] * vec[e, k], local)
-            for i in range(3):
-                for j in range(3):
-                    tmp[i, j] = rel[parent, i, 0] * local[0, j] + rel[parent, i, 1] * local[1, j] \
-                        + rel[parent, i, 2] * local[2, j]
-            rel[child] = tmp
-        for b in range(n_bodies):
-            for i in range(3):
-                for j in range(3):
-                    rb[b, i, j] = (1.0 if i == j else 0.0) if b == 0 else np.nan
-        for d in range(dyads.shape[0]):
-            jp, jm, jq, bx, by, kp, kq, spx, smx, sqy, smy = dyads[d]
-            # p = rb[body kp] rel[kp] a_p, q likewise
-            _matvec(rel[kp], axes0[jp], v1)
-            _matvec(rb[body[kp]], v1, p)
-            _matvec(rel[kq], axes0[jq], v1)
-            _matvec(rb[body[kq]], v1, q)
-            _matvec(rel[spx], axes0[jp], px)
-            _matvec(rel[smx], axes0[jm], mx)
-            _matvec(rel[sqy], axes0[jq], qy)
-            _matvec(rel[smy], axes0[jm], my)
-            cp = px[0] * mx[0] + px[1] * mx[1] + px[2] * mx[2]
-            cq = qy[0] * my[0] + qy[1] * my[1] + qy[2] * my[2]
-            g = p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
-            den = 1.0 - g * g
-            aa = (cp - cq * g) / den
-            bb = (cq - cp * g) / den
-            disc = 1.0 - aa * aa - bb * bb - 2.0 * aa * bb * g
-            disc_out[e, d] = disc if den > 1e-14 else np.nan
-            c = signs[d] * math.sqrt(max(disc, 0.0) / den)
-            x0 = p[1] * q[2] - p[2] * q[1]
-            x1 = p[2] * q[0] - p[0] * q[2]
-            x2 = p[0] * q[1] - p[1] * q[0]
-            m0 = aa * p[0] + bb * q[0] + c * x0
-            m1 = aa * p[1] + bb * q[1] + c * x1
-            m2 = aa * p[2] + bb * q[2] + c * x2
-            nm = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
-            if not (disc >= -1e-12) or not (den > 1e-14):
-                nm = np.nan
-            mm[0], mm[1], mm[2] = m0 / nm, m1 / nm, m2 / nm
-            _frame(p, mm, f1)
-            _frame(px, mx, f2)
-            for i in range(3):
-                for j in range(3):
-                    rb[bx, i, j] = f1[i, 0] * f2[j, 0] + f1[i, 1] * f2[j, 1] + f1[i, 2] * f2[j, 2]
-            _frame(q, mm, f1)
-            _frame(qy, my, f2)
-            for i in range(3):
-                for j in range(3):
-                    rb[by, i, j] = f1[i, 0] * f2[j, 0] + f1[i, 1] * f2[j, 1] + f1[i, 2] * f2[j, 2]
-        bad = False
-        for j in range(n_j):
-            lk = carrier[j]
-            bk = body[lk]
-            _matvec(rel[lk], axes0[j], v1)
-            _matvec(rb[bk], v1, p)
-            for i in range(3):
-                out[e, j, i] = p[i]
-                if not np.isfinite(p[i]):
-                    bad = True
-        if bad:
-            for j in range(n_j):
-                for i in range(3):
-                    out[e, j, i] = np.nan
-
-
-@_njit(parallel=True)
-def _closed_form_kernel(vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any, dyads: Any,
-                        signs: Any, carrier: Any, n_bodies: int, out: Any, disc_out: Any) -> None:  # pragma: no cover
-    """All poses, in interleaved blocks over the threads."""
-    n_blocks = min(vec.shape[0], 64)
-    for blk in _prange(n_blocks):
-        _closed_form_block(blk, n_blocks, vec, axes0, body, inner, inner_sign, dyads, signs, carrier, n_bodies,
-                           out, disc_out)
-
-
-def closed_form_poses(mech: Mechanism, values: FloatArray, mode: int) -> tuple[FloatArray, FloatArray]:
-    """Poses of one closed-form assembly mode over a batch of inputs.
-
-    Parameters
-    ----------
-    mech : Mechanism
-        With a dyad plan (:func:`spherikin.position.dyad_plan` is not None).
-    values : ndarray, shape (..., n_inputs)
-        Input offsets from the file's pose, radians, in the order of ``mech.inputs``.
-    mode : int
-        Index into :func:`mode_signs`.
-
-    Returns
-    -------
-    axes : ndarray, shape (..., J, 3)
-        NaN where the mode does not assemble.
-    discriminants : ndarray, shape (..., n_dyads)
-        Of each dyad's circle intersection (negative where it does not close, 0 at its
-        fold); NaN where an earlier dyad already failed.
-
-    Examples
-    --------
-    >>> from spherikin.spec import load_mechanism
-    >>> mech = load_mechanism("four-bar")
-    >>> axes, disc = closed_form_poses(mech, np.zeros((1, 1)), file_mode(mech))
-    >>> bool(np.allclose(axes[0], mech.axes))
-    True
-    """
-    signs = mode_signs(mech)
-    if signs is None:
-        raise ValueError("closed_form_poses needs a mechanism with a dyad plan")
-    body, inner, inner_sign, dyads, carrier, n_bodies = _dyad_tables(mech)
-    vec = np.asarray(values, dtype=float)
-    batch = vec.shape[:-1]
-    flat = np.ascontiguousarray(vec.reshape(-1, vec.shape[-1]))
-    n_j = len(mech.joints)
-    out = np.empty((flat.shape[0], n_j, 3))
-    disc = np.empty((flat.shape[0], len(dyads)))
-    if flat.shape[0]:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            args = (flat, np.ascontiguousarray(mech.axes), body, inner, inner_sign, dyads,
-                    np.array(signs[mode], dtype=float), carrier, n_bodies, out, disc)
-            if flat.shape[0] < SERIAL_BELOW:
-                _closed_form_block(0, 1, *args)
-            else:
-                _closed_form_kernel(*args)
-    return out.reshape(*batch, n_j, 3), disc.reshape(*batch, len(dyads))
-
-
-# ====================================================================== analysis plan
 @lru_cache(maxsize=64)
 def plan_tables(plan: AnalysisPlan) -> tuple[Any, ...] | None:
     """The analysis plan as the index tables the compiled kernel reads; None where the
@@ -359,257 +102,6 @@ def available(mech: Mechanism) -> bool:
     return HAVE_NUMBA and plan_tables(analysis_plan(mech)) is not None
 
 
-# ====================================================================== compiled helpers
-@_njit(inline="always")
-def _shell_sign(x: float, y: float, z: float) -> float:
-    atol = SHELL_ATOL
-    if abs(x) > atol:
-        return 1.0 if x > 0 else -1.0
-    if abs(y) > atol:
-        return 1.0 if y > 0 else -1.0
-    if z > 0:
-        return 1.0
-    if z < 0:
-        return -1.0
-    return 0.0
-
-
-@_njit(inline="always")
-def _set_shell(out: Any, x: float, y: float, z: float) -> None:
-    s = _shell_sign(x, y, z)
-    out[0] = x * s + 0.0
-    out[1] = y * s + 0.0
-    out[2] = z * s + 0.0
-
-
-@_njit(inline="always")
-def _sine3(p: Any, q: Any) -> float:
-    x = p[1] * q[2] - p[2] * q[1]
-    y = p[2] * q[0] - p[0] * q[2]
-    z = p[0] * q[1] - p[1] * q[0]
-    s = math.sqrt(x * x + y * y + z * z)
-    return 0.0 if np.isnan(s) else s
-
-
-@_njit(inline="always")
-def _ssine(p: Any, q: Any, n: Any) -> float:
-    x = p[1] * q[2] - p[2] * q[1]
-    y = p[2] * q[0] - p[0] * q[2]
-    z = p[0] * q[1] - p[1] * q[0]
-    return x * n[0] + y * n[1] + z * n[2]
-
-
-@_njit(inline="always")
-def _triple_normal(p: Any, q: Any, r: Any, out: Any) -> None:  # pragma: no cover
-    """singularity._triple_normal: unit normal by the best-conditioned pair, else NaN."""
-    c00, c01, c02 = p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]
-    c10, c11, c12 = q[1] * r[2] - q[2] * r[1], q[2] * r[0] - q[0] * r[2], q[0] * r[1] - q[1] * r[0]
-    c20, c21, c22 = r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2], r[0] * p[1] - r[1] * p[0]
-    l0 = math.sqrt(c00 * c00 + c01 * c01 + c02 * c02)
-    l1 = math.sqrt(c10 * c10 + c11 * c11 + c12 * c12)
-    l2 = math.sqrt(c20 * c20 + c21 * c21 + c22 * c22)
-    if np.isnan(l0) or np.isnan(l1) or np.isnan(l2):
-        out[0] = out[1] = out[2] = np.nan
-        return
-    if l0 >= l1 and l0 >= l2:
-        best, x, y, z = l0, c00, c01, c02
-    elif l1 >= l2:
-        best, x, y, z = l1, c10, c11, c12
-    else:
-        best, x, y, z = l2, c20, c21, c22
-    if best <= TRIPLE_TOL:
-        out[0] = out[1] = out[2] = np.nan
-    else:
-        out[0], out[1], out[2] = x / best, y / best, z / best
-
-
-@_njit
-def _householder(a: Any, m: int, n: int, vs: Any, vnorm: Any) -> int:  # pragma: no cover
-    """In-place Householder QR of a[:m, :n] (m >= n): R in the upper triangle; the
-    reflectors in vs[k, k:m] with squared norms vnorm[k] (0: skipped). Returns the
-    number of reflectors applied (det Q = (-1)^count)."""
-    count = 0
-    for k in range(n):
-        s = 0.0
-        for i in range(k, m):
-            s += a[i, k] * a[i, k]
-        norm = math.sqrt(s)
-        if norm == 0.0:
-            vnorm[k] = 0.0
-            continue
-        alpha = -norm if a[k, k] >= 0 else norm
-        for i in range(k, m):
-            vs[k, i] = a[i, k]
-        vs[k, k] -= alpha
-        vn = 0.0
-        for i in range(k, m):
-            vn += vs[k, i] * vs[k, i]
-        vnorm[k] = vn
-        if vn == 0.0:
-            continue
-        count += 1
-        for j in range(k, n):
-            d = 0.0
-            for i in range(k, m):
-                d += vs[k, i] * a[i, j]
-            f = 2.0 * d / vn
-            for i in range(k, m):
-                a[i, j] -= f * vs[k, i]
-    return count
-
-
-@_njit
-def _jacobi_columns(w: Any, m: int, n: int) -> float:  # pragma: no cover
-    """Smallest singular value of w[:m, :n] (m >= n) by one-sided Jacobi on its columns
-    (absolute accuracy of the order of eps ||w||, like LAPACK's)."""
-    for _sweep in range(40):
-        rotated = False
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                alpha = 0.0
-                beta = 0.0
-                gamma = 0.0
-                for i in range(m):
-                    alpha += w[i, p] * w[i, p]
-                    beta += w[i, q] * w[i, q]
-                    gamma += w[i, p] * w[i, q]
-                if abs(gamma) <= 2e-15 * math.sqrt(alpha * beta) or gamma == 0.0:
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                c = 1.0 / math.sqrt(1.0 + t * t)
-                s = c * t
-                for i in range(m):
-                    wp = w[i, p]
-                    wq = w[i, q]
-                    w[i, p] = c * wp - s * wq
-                    w[i, q] = s * wp + c * wq
-        if not rotated:
-            break
-    smallest = np.inf
-    for j in range(n):
-        s2 = 0.0
-        for i in range(m):
-            s2 += w[i, j] * w[i, j]
-        smallest = min(smallest, s2)
-    return math.sqrt(smallest)
-
-
-@_njit
-def _tri_smallest(g: Any, n: int, v: Any, pw: Any) -> float:  # pragma: no cover
-    """Smallest eigenvalue of the symmetric g[:n, :n] (destroyed): Householder
-    tridiagonalisation, then Newton's method on the tridiagonal characteristic
-    polynomial from 0 (monotone for real-rooted polynomials; g must be positive
-    semidefinite). Absolute accuracy about eps ||g||; -1 where Newton does not settle."""
-    for k in range(n - 2):
-        norm2 = 0.0
-        for i in range(k + 1, n):
-            norm2 += g[i, k] * g[i, k]
-        if norm2 == 0.0:
-            continue
-        x0 = g[k + 1, k]
-        alpha = -math.sqrt(norm2) if x0 >= 0 else math.sqrt(norm2)
-        for i in range(k + 1, n):
-            v[i] = g[i, k]
-        v[k + 1] -= alpha
-        vn = 0.0
-        for i in range(k + 1, n):
-            vn += v[i] * v[i]
-        if vn == 0.0:
-            continue
-        kv = 0.0
-        for i in range(k + 1, n):
-            acc = 0.0
-            for j in range(k + 1, n):
-                acc += g[i, j] * v[j]
-            pw[i] = 2.0 * acc / vn
-            kv += v[i] * pw[i]
-        kv /= vn
-        for i in range(k + 1, n):
-            pw[i] -= kv * v[i]
-        for i in range(k + 1, n):
-            for j in range(k + 1, n):
-                g[i, j] -= v[i] * pw[j] + pw[i] * v[j]
-        g[k + 1, k] = alpha
-    # Laguerre's method from 0: for a real-rooted polynomial it increases monotonically to
-    # the smallest root, cubically
-    lam = 0.0
-    for _it in range(60):
-        p0, dp0, ddp0 = 1.0, 0.0, 0.0
-        p1, dp1, ddp1 = g[0, 0] - lam, -1.0, 0.0
-        for k in range(1, n):
-            e2 = g[k, k - 1] * g[k, k - 1]
-            dk = g[k, k] - lam
-            p2 = dk * p1 - e2 * p0
-            dp2 = -p1 + dk * dp1 - e2 * dp0
-            ddp2 = -2.0 * dp1 + dk * ddp1 - e2 * ddp0
-            p0, dp0, ddp0, p1, dp1, ddp1 = p1, dp1, ddp1, p2, dp2, ddp2
-        if p1 <= 0.0:
-            # at (or, by rounding, just past) the smallest root: p > 0 left of it
-            return lam
-        if not (np.isfinite(p1) and np.isfinite(dp1) and np.isfinite(ddp1)):
-            return -1.0
-        gg = dp1 / p1
-        hh = gg * gg - ddp1 / p1
-        rad = (n - 1) * (n * hh - gg * gg)
-        den = gg - math.sqrt(max(0.0, rad))
-        if den == 0.0:
-            return -1.0
-        step = -n / den
-        if step <= 4e-16 * lam:
-            return lam
-        lam += step
-    return -1.0
-
-
-@_njit
-def _to_q_basis(x: Any, n_x: int, n_j: int, m_rows: int, vs: Any, vnorm: Any) -> None:  # pragma: no cover
-    """Rows of x[:n_x, :n_j] times Q, where C^T = Q R is the QR whose reflectors are vs."""
-    for r in range(n_x):
-        for k in range(m_rows):
-            if vnorm[k] == 0.0:
-                continue
-            d = 0.0
-            for i in range(k, n_j):
-                d += vs[k, i] * x[r, i]
-            f = 2.0 * d / vnorm[k]
-            for i in range(k, n_j):
-                x[r, i] -= f * vs[k, i]
-
-
-@_njit
-def _rank_measure(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, g: Any, w: Any, v: Any,
-                  pw: Any) -> float:  # pragma: no cover
-    """Smallest of the n_j singular values of [C; X], from the QR C^T = Q R (R the upper
-    triangle of r[:m_rows, :m_rows]) and X Q (rows of x): in the Q basis the matrix is
-    [[R^T, 0], [X Q]], whose Gram matrix is [[R R^T, 0], [0, 0]] + (X Q)^T (X Q). The
-    Gram route is used where the value is at least 1e-2 (relative error below 1e-13),
-    one-sided Jacobi otherwise."""
-    if m_rows + n_x < n_j:
-        return 0.0
-    for i in range(n_j):
-        for j in range(i, n_j):
-            acc = 0.0
-            if j < m_rows:
-                for k in range(j, m_rows):
-                    acc += r[i, k] * r[j, k]
-            for t in range(n_x):
-                acc += x[t, i] * x[t, j]
-            g[i, j] = acc
-            g[j, i] = acc
-    lam = _tri_smallest(g, n_j, v, pw)
-    if lam >= 1e-4:
-        return math.sqrt(lam)
-    for i in range(m_rows):
-        for j in range(n_j):
-            w[i, j] = r[j, i] if j <= i else 0.0
-    for t in range(n_x):
-        for j in range(n_j):
-            w[m_rows + t, j] = x[t, j]
-    return _jacobi_columns(w, m_rows + n_x, n_j)
-
-
 # ====================================================================== compiled kernel
 #: Columns of a sub-mechanism's row of one pose inside the kernel (the results of one
 #: single-dof kernel); the kernel returns the first and the three W columns.
@@ -618,7 +110,7 @@ SUB_FIELDS = ("ratio", "measure_8a", "measure_8b", "measure_9a", "measure_9b", "
 N_SUB = 4
 
 
-@_njit
+@njit
 def _fill_constraints(ax: Any, s: int, loops: Any, locked: Any, n_locked: int, a: Any,
                       transpose: bool) -> int:  # pragma: no cover
     """Rows of [loop equations; locked selector] of sub s into a (or its transpose)."""
@@ -643,7 +135,7 @@ def _fill_constraints(ax: Any, s: int, loops: Any, locked: Any, n_locked: int, a
 
 
 
-@_njit
+@njit
 def _whole_rank(ax: Any, loops: Any, inputs: Any, o_link: int, k_link: int, path: Any, ct: Any, vs: Any,
                 vnorm: Any, xr: Any, g: Any, w: Any, v: Any, pw: Any, res: Any) -> bool:  # pragma: no cover
     """Rank truth of the whole n-dof mechanism: res[0] = rank_I, res[1] = rank_II."""
@@ -673,7 +165,7 @@ def _whole_rank(ax: Any, loops: Any, inputs: Any, o_link: int, k_link: int, path
     return True
 
 
-@_njit
+@njit
 def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: Any, prim: Any, n_prim: Any,
                    steps: Any, n_steps: Any, cand: Any, n_cand: Any, locked: Any, info: Any, loops: Any, path: Any,
                    inputs: Any, o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
@@ -731,7 +223,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     wt[a, b] = 0.0
             for t in range(n_prim[s]):
                 a, b, j = prim[s, t, 0], prim[s, t, 1], prim[s, t, 2]
-                sg = _shell_sign(ax[j, 0], ax[j, 1], ax[j, 2])
+                sg = shell_sign(ax[j, 0], ax[j, 1], ax[j, 2])
                 for c in range(3):
                     v = ax[j, c] * sg + 0.0
                     geo[a, b, c] = v
@@ -768,7 +260,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                             bw = w_
                             b0, b1, b2 = x[0], x[1], x[2]
                 if bq > KENNEDY_TOL:
-                    sg = _shell_sign(b0 / bq, b1 / bq, b2 / bq)
+                    sg = shell_sign(b0 / bq, b1 / bq, b2 / bq)
                     p0, p1, p2 = b0 / bq * sg + 0.0, b1 / bq * sg + 0.0, b2 / bq * sg + 0.0
                 else:
                     p0 = p1 = p2 = np.nan
@@ -828,7 +320,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     w2 += coef * ax[j, 2]
                 n1 = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
                 if n1 > tol:
-                    _set_shell(poles[t], w0 / n1, w1 / n1, w2 / n1)
+                    set_shell(poles[t], w0 / n1, w1 / n1, w2 / n1)
                 else:
                     poles[t, 0] = poles[t, 1] = poles[t, 2] = np.nan
             if same_fk:
@@ -836,22 +328,22 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     poles[4, c] = poles[0, c]
                     poles[5, c] = np.nan
             p_if, p_ok, p_oi, p_of, p_ik, p_kf = poles[0], poles[1], poles[2], poles[3], poles[4], poles[5]
-            _triple_normal(p_oi, p_if, p_of, n_a)
+            triple_normal(p_oi, p_if, p_of, n_a)
             if same_fk:
-                a_ = _ssine(p_if, p_oi, n_a)
-                b_ = _ssine(p_of, p_oi, n_a)
+                a_ = ssine(p_if, p_oi, n_a)
+                b_ = ssine(p_of, p_oi, n_a)
             else:
-                _triple_normal(p_of, p_ok, p_kf, n_b)
-                _triple_normal(p_if, p_ik, p_kf, n_c)
-                _triple_normal(p_oi, p_ik, p_ok, n_d)
-                f10 = _ssine(p_if, p_oi, n_a)
-                f11 = _ssine(p_of, p_kf, n_b)
-                f12 = _ssine(p_of, p_oi, n_a)
-                f13 = _ssine(p_ok, p_kf, n_b)
-                f20 = _ssine(p_if, p_kf, n_c)
-                f21 = _ssine(p_ik, p_oi, n_d)
-                f22 = _ssine(p_ik, p_kf, n_c)
-                f23 = _ssine(p_ok, p_oi, n_d)
+                triple_normal(p_of, p_ok, p_kf, n_b)
+                triple_normal(p_if, p_ik, p_kf, n_c)
+                triple_normal(p_oi, p_ik, p_ok, n_d)
+                f10 = ssine(p_if, p_oi, n_a)
+                f11 = ssine(p_of, p_kf, n_b)
+                f12 = ssine(p_of, p_oi, n_a)
+                f13 = ssine(p_ok, p_kf, n_b)
+                f20 = ssine(p_if, p_kf, n_c)
+                f21 = ssine(p_ik, p_oi, n_d)
+                f22 = ssine(p_ik, p_kf, n_c)
+                f23 = ssine(p_ok, p_oi, n_d)
                 q1 = min(abs(f10), abs(f11), abs(f12), abs(f13))
                 if np.isnan(f10) or np.isnan(f11) or np.isnan(f12) or np.isnan(f13):
                     q1 = -1.0
@@ -862,7 +354,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                     a_, b_ = f10 * f11, f12 * f13
                 else:
                     a_, b_ = f20 * f21, f22 * f23
-            in_sign = _shell_sign(ax[joint, 0], ax[joint, 1], ax[joint, 2])
+            in_sign = shell_sign(ax[joint, 0], ax[joint, 1], ax[joint, 2])
             ratio_poles = np.nan
             if (not np.isnan(b_)) and abs(b_) > tol and not np.isnan(a_):
                 ratio_poles = a_ / b_ * in_sign
@@ -878,10 +370,10 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
             pk2 = 0.0 if np.isnan(p_ok[2]) else p_ok[2]
             w_ok = o0 * pk0 + o1 * pk1 + o2 * pk2
             ratio_velocity = w_ok / thetadot if abs(thetadot) > tol else np.nan
-            m8a = _sine3(p_of, p_if)
-            m8b = _sine3(p_oi, p_ik)
-            m9a = _sine3(p_ok, p_ik)
-            m9b = _sine3(p_oi, p_of)
+            m8a = sine3(p_of, p_if)
+            m8b = sine3(p_oi, p_ik)
+            m9a = sine3(p_ok, p_ik)
+            m9b = sine3(p_oi, p_of)
             undetermined = np.isnan(p_if[0]) or np.isnan(p_ok[0]) or np.isnan(p_oi[0]) or np.isnan(p_of[0])
             if not same_fk:
                 undetermined = undetermined or np.isnan(p_ik[0]) or np.isnan(p_kf[0])
@@ -994,13 +486,13 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
         if n_sub >= 2:
             m3 = 0.0
             for t in range(pairs2.shape[0]):
-                m3 = max(m3, _sine3(p[pairs2[t, 0]], p[pairs2[t, 1]]))
+                m3 = max(m3, sine3(p[pairs2[t, 0]], p[pairs2[t, 1]]))
         m1b = 1.0
         if n_sub >= 3:
             m1b = np.inf
             for t in range(triples.shape[0]):
                 iu, iv, iw = triples[t, 0], triples[t, 1], triples[t, 2]
-                spread = max(_sine3(p[iu], p[iv]), _sine3(p[iv], p[iw]), _sine3(p[iw], p[iu]))
+                spread = max(sine3(p[iu], p[iv]), sine3(p[iv], p[iw]), sine3(p[iw], p[iu]))
                 det = abs(p[iu, 0] * (p[iv, 1] * p[iw, 2] - p[iv, 2] * p[iw, 1])
                           - p[iu, 1] * (p[iv, 0] * p[iw, 2] - p[iv, 2] * p[iw, 0])
                           + p[iu, 2] * (p[iv, 0] * p[iw, 1] - p[iv, 1] * p[iw, 0]))
@@ -1020,14 +512,14 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
         out[e, 9] = subres[last, 16]
 
 
-@_njit(parallel=True)
+@njit(parallel=True)
 def _analysis_kernel(axes: Any, classes: Any, n_nodes: Any, prim: Any, n_prim: Any, steps: Any, n_steps: Any,
                      cand: Any, n_cand: Any, locked: Any, info: Any, loops: Any, path: Any, inputs: Any,
                      o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
                      out: Any, sub_out: Any, ok: Any) -> None:  # pragma: no cover
     """All poses, in interleaved blocks over the threads (see _analyze_block)."""
     n_blocks = min(axes.shape[0], 64)
-    for blk in _prange(n_blocks):
+    for blk in prange(n_blocks):
         _analyze_block(blk, n_blocks, axes, classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked,
                        info, loops, path, inputs, o_link, k_link, pairs2, triples, tol, out, sub_out, ok)
 

@@ -1,0 +1,111 @@
+"""numba, where it is installed: the decorator of the compiled kernels and their scalar
+helpers (positive shell, sines, triple normal), written once for every compiled module.
+
+The scalar helpers are the compiled twins of :mod:`spherikin.geometry` and of the
+relation's formulas in :mod:`spherikin.kinematics.singularity` (numba cannot call those);
+``tests/test_backends.py`` checks each against its twin.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..tolerances import SHELL_ATOL, TRIPLE_TOL
+
+#: Below this many poses the NumPy kernels are used (no compilation needed).
+MIN_BATCH = 2048
+#: Below this many poses the compiled kernels run on one thread (no thread start-up).
+SERIAL_BELOW = 512
+
+try:  # numba is optional (the ``sweep`` extra)
+    import numba as _nb
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised where numba is missing
+    _nb = None  # type: ignore[assignment]
+    HAVE_NUMBA = False
+
+
+def njit(*args: Any, **kwargs: Any) -> Any:
+    if not HAVE_NUMBA:
+        def deco(f: Any) -> Any:
+            return f
+        return deco
+    # error_model numpy: a division by zero gives inf/NaN (flagged downstream), never an exception
+    return _nb.njit(*args, cache=True, error_model="numpy", **kwargs)  # type: ignore[call-overload]
+
+
+def prange(n: int) -> Any:
+    return range(n)
+
+
+if HAVE_NUMBA:
+    prange = _nb.prange  # type: ignore[assignment]
+
+
+@njit(inline="always")
+def shell_sign(x: float, y: float, z: float) -> float:
+    atol = SHELL_ATOL
+    if abs(x) > atol:
+        return 1.0 if x > 0 else -1.0
+    if abs(y) > atol:
+        return 1.0 if y > 0 else -1.0
+    if z > 0:
+        return 1.0
+    if z < 0:
+        return -1.0
+    return 0.0
+
+
+@njit(inline="always")
+def set_shell(out: Any, x: float, y: float, z: float) -> None:
+    s = shell_sign(x, y, z)
+    out[0] = x * s + 0.0
+    out[1] = y * s + 0.0
+    out[2] = z * s + 0.0
+
+
+@njit(inline="always")
+def sine3(p: Any, q: Any) -> float:
+    x = p[1] * q[2] - p[2] * q[1]
+    y = p[2] * q[0] - p[0] * q[2]
+    z = p[0] * q[1] - p[1] * q[0]
+    s = math.sqrt(x * x + y * y + z * z)
+    return 0.0 if np.isnan(s) else s
+
+
+@njit(inline="always")
+def ssine(p: Any, q: Any, n: Any) -> float:
+    x = p[1] * q[2] - p[2] * q[1]
+    y = p[2] * q[0] - p[0] * q[2]
+    z = p[0] * q[1] - p[1] * q[0]
+    return x * n[0] + y * n[1] + z * n[2]
+
+
+@njit(inline="always")
+def triple_normal(p: Any, q: Any, r: Any, out: Any) -> None:  # pragma: no cover
+    """singularity._triple_normal: unit normal by the best-conditioned pair, else NaN."""
+    c00, c01, c02 = p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]
+    c10, c11, c12 = q[1] * r[2] - q[2] * r[1], q[2] * r[0] - q[0] * r[2], q[0] * r[1] - q[1] * r[0]
+    c20, c21, c22 = r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2], r[0] * p[1] - r[1] * p[0]
+    l0 = math.sqrt(c00 * c00 + c01 * c01 + c02 * c02)
+    l1 = math.sqrt(c10 * c10 + c11 * c11 + c12 * c12)
+    l2 = math.sqrt(c20 * c20 + c21 * c21 + c22 * c22)
+    if np.isnan(l0) or np.isnan(l1) or np.isnan(l2):
+        out[0] = out[1] = out[2] = np.nan
+        return
+    if l0 >= l1 and l0 >= l2:
+        best, x, y, z = l0, c00, c01, c02
+    elif l1 >= l2:
+        best, x, y, z = l1, c10, c11, c12
+    else:
+        best, x, y, z = l2, c20, c21, c22
+    if best <= TRIPLE_TOL:
+        out[0] = out[1] = out[2] = np.nan
+    else:
+        out[0], out[1], out[2] = x / best, y / best, z / best
+
+
