@@ -112,3 +112,26 @@ def test_design_equals_the_cli(tmp_path) -> None:
                 np.testing.assert_allclose(api[name].values, cli[name].values, equal_nan=True, err_msg=name)
             else:
                 assert (api[name].values == cli[name].values).all(), name
+
+
+def _python_blocks(path) -> list[str]:
+    import re
+
+    return re.findall(r"```python\n(.*?)```", path.read_text(encoding="utf-8"), flags=re.DOTALL)
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/tutorial.md"])
+def test_python_examples_of_the_docs_run_on_the_public_names_only(doc: str, tmp_path, monkeypatch) -> None:
+    import re
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / doc
+    blocks = _python_blocks(path)
+    assert blocks, f"{doc} has no Python example"
+    monkeypatch.chdir(tmp_path)
+    for code in blocks:
+        # only `import spherikin` and its top-level names: no submodule paths
+        assert not re.search(r"from spherikin[.\w]* import|import spherikin\.", code), code
+        used = set(re.findall(r"\bspherikin\.(\w+)", code))
+        assert used <= set(spherikin.__all__), used - set(spherikin.__all__)
+        exec(compile(code, doc, "exec"), {})
