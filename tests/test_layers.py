@@ -130,3 +130,47 @@ def test_the_scan_sees_imports() -> None:
     assert "spherikin.errors" in GRAPH["spherikin.model"]
     assert any(t.startswith("spherikin.position") for t in GRAPH["spherikin.sweeps"] | set().union(
         *(GRAPH[m] for m in GRAPH if m.startswith("spherikin.sweeps"))))
+
+
+def test_no_module_is_over_600_lines() -> None:
+    long = {str(p.relative_to(SRC)): n for p in PACKAGE.rglob("*.py") if (n := len(p.read_text().splitlines())) > 600}
+    assert not long, long
+
+
+def _architecture_rows() -> list[tuple[list[str], list[str]]]:
+    import re
+
+    text = (SRC.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    section = text.split("## Where each concept lives", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 3 or cells[0] in ("concept (the method's name)", "---"):
+            continue
+        modules = re.findall(r"`([\w/.]+?)(?:\.py)?`", cells[1])
+        names = [n.split(".")[-1] for n in re.findall(r"`([\w.]+)`", cells[2]) if not n.startswith("(")]
+        rows.append((modules, names))
+    return rows
+
+
+def test_the_architecture_table_names_what_exists() -> None:
+    """Every module of docs/architecture.md's concept table exists, and every name it lists
+    is defined in one of the row's modules."""
+    rows = _architecture_rows()
+    assert len(rows) >= 30
+    for modules, names in rows:
+        defined: set[str] = set()
+        for m in modules:
+            path = PACKAGE / (m if m.endswith("/") else m + ".py")
+            assert path.exists() or (PACKAGE / m).is_dir(), m
+            files = sorted((PACKAGE / m).glob("*.py")) if (PACKAGE / m).is_dir() else [path]
+            for f in files:
+                for node in ast.walk(ast.parse(f.read_text())):
+                    if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                        defined.add(node.name)
+                    elif isinstance(node, ast.Assign):
+                        defined.update(t.id for t in node.targets if isinstance(t, ast.Name))
+                    elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                        defined.add(node.target.id)
+        missing = [n for n in names if n not in defined]
+        assert not missing, (modules, missing)
