@@ -1,8 +1,9 @@
 """The mechanism file format (``spherikin: 1``): load, validate, dump; built-in mechanisms.
 
-Files are YAML or JSON with one schema (see ``DESIGN.md``). YAML is read with safe
-loading only: nothing in a file is executed. Every invalid file raises one
-:class:`~spherikin.errors.SpecError` naming the file, the field path and the reason.
+Files are YAML or JSON with one schema (described in the repository's
+``docs/file-format.md``). YAML is read with safe loading only: nothing in a file is
+executed. Every invalid file raises one :class:`~spherikin.errors.SpecError` naming the
+file, the field path and the reason.
 
 Examples
 --------

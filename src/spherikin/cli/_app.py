@@ -10,6 +10,7 @@ from typing import Any
 import typer
 from rich.console import Console
 
+from ..analysis import check_tol
 from ..errors import InputError
 from ..model import Mechanism
 from ..spec import load_mechanism
@@ -26,6 +27,22 @@ app = typer.Typer(
 # an emoji); names are escaped from markup where they are printed.
 console = Console(emoji=False)
 err_console = Console(stderr=True, emoji=False)
+
+__all__ = [
+    "FLAGS",
+    "MAX_INPUT_DEG",
+    "MECH_HELP",
+    "app",
+    "check_input_angle",
+    "check_tol",
+    "console",
+    "err_console",
+    "flag_message",
+    "load",
+    "parse_input_ranges",
+    "parse_input_values",
+    "print_json",
+]
 
 MECH_HELP = "A mechanism file (YAML or JSON) or the name of a built-in (see `spherikin list`)."
 
@@ -68,18 +85,6 @@ def flag_message(exc: Exception) -> str:
 def load(mech: str) -> Mechanism:
     """Load a mechanism file or built-in; errors propagate as SpecError (exit 2)."""
     return load_mechanism(mech)
-
-
-def check_tol(tol: float) -> float:
-    """Validate ``--tol``: a positive finite number.
-
-    Raises
-    ------
-    InputError
-    """
-    if not (math.isfinite(tol) and tol > 0):
-        raise InputError(f"--tol: expected a positive number, got {tol}")
-    return tol
 
 
 def check_input_angle(item: str, degrees: float, option: str = "--input") -> None:

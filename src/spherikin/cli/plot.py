@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
+from ..position import solve_inputs
 from ..spec import mechanism_from_dict
 from ._app import MECH_HELP, app, console, load, parse_input_values
 
@@ -21,14 +22,6 @@ def _plot_package():  # type: ignore[no-untyped-def]
     return plot
 
 
-def _pose(mechanism, values: dict[str, float]):  # type: ignore[no-untyped-def]
-    if not values:
-        return None
-    try:
-        from ..position import solve_inputs
-    except ImportError:
-        raise InputError("--input needs the position analysis (spherikin.position), which is not installed") from None
-    return solve_inputs(mechanism, values)
 
 
 @app.command("plot")
@@ -55,11 +48,13 @@ def plot_command(
         if input or submechanism:
             raise InputError("--input and --submechanism are for a mechanism, not for a dataset (.nc)")
         plot = _plot_package()
-        from ..plot._mpl import check_format, save
-        from ..plot.report import load_data
-
-        check_format(out)
-        path = save(plot.dataset_figure(load_data(mech), measure=measure), out)
+        try:
+            path = plot.write_dataset_figure(mech, out, measure=measure)
+        except InputError as exc:
+            if exc.argument != "data":
+                raise
+            # the dataset is the MECH argument here, not the report's --data
+            raise InputError(exc.reason, value=exc.value) from None
         console.print(f"wrote {path}", highlight=False)
         return
     if measure is not None:
@@ -67,9 +62,8 @@ def plot_command(
     mechanism = load(mech)
     values = parse_input_values(input, mechanism)
     plot = _plot_package()
-    if view not in plot.VIEWS:
-        raise InputError(f"--view {view!r}: expected one of {', '.join(plot.VIEWS)}")
-    axes = _pose(mechanism, values)
+    plot.check_view(view)  # before solving the pose
+    axes = solve_inputs(mechanism, values) if values else None
     degrees = {k: math.degrees(v) for k, v in values.items()}
     path = plot.write_figure(mechanism, out, view=view, axes=axes, kennedy=kennedy, inputs=degrees,
                              submechanism=submechanism)
@@ -93,8 +87,6 @@ def report_command(
 ) -> None:
     """Write one self-contained HTML page: 3-D view with a slider over the input, poles, singular poses."""
     mechanism = load(mech)
-    if frames < 2 or frames > 2000:
-        raise InputError(f"--frames {frames}: expected between 2 and 2000")
     start, stop = -180.0, 180.0
     if span is not None:
         parts = span.split(":")

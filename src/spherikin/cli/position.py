@@ -1,7 +1,7 @@
 """`spherikin trace` and `spherikin modes`: position analysis on the command line.
 
 Degrees on the command line, radians in the library; the commands only parse, call
-:mod:`spherikin.position` and :func:`spherikin.analysis.analyze_pose`, and format.
+:mod:`spherikin.position` and :func:`spherikin.analysis.analyze_path`, and format.
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ..analysis import analyze_pose
-from ..errors import InputError, SpherikinError
+from ..analysis import PathAnalysis, analyze_path
+from ..errors import InputError
 from ..model import Mechanism
-from ..position import PathResult, UnreachableInputError, find_assembly_modes, trace_path
+from ..position import UnreachableInputError, find_assembly_modes, trace_path
 from ._app import (
     MECH_HELP,
     app,
@@ -102,27 +102,6 @@ def _progress(total: int) -> Progress:
     )
 
 
-def _analyse_steps(mech: Mechanism, result: PathResult, progress: Progress | None,
-                   tol: float = 1e-9) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
-    task = progress.add_task("analysing", total=len(result)) if progress is not None else None
-    for k in range(len(result)):
-        row: dict[str, Any] = {"ratio": None, "singularity": None, "error": None}
-        if result.reached[k]:
-            try:
-                data = analyze_pose(mech, result.axes[k], tol=tol).as_dict()
-            except SpherikinError as exc:
-                row["error"] = str(exc)
-            else:
-                row["ratio"] = data.get("ratio")
-                sing = data.get("singularity")
-                row["singularity"] = sing.get("type") if isinstance(sing, dict) else None
-        rows.append(row)
-        if progress is not None and task is not None:
-            progress.advance(task)
-    return rows
-
-
 def _runs(indices: list[int]) -> str:
     """Compress step indices to ``3-7, 9``."""
     out: list[str] = []
@@ -162,18 +141,21 @@ def trace_command(
     check_tol(tol)
     n = len(next(iter(path.values())))
     with _progress(n) as progress:
-        task = progress.add_task("tracing", total=n)
-        result = trace_path(mechanism, path, progress=lambda done, total: progress.update(task, completed=done))
-        rows = _analyse_steps(mechanism, result, progress, tol)
+        tracing = progress.add_task("tracing", total=n)
+        result = trace_path(mechanism, path, progress=lambda done, total: progress.update(tracing, completed=done))
+        analysing = progress.add_task("analysing", total=n)
+        steps = analyze_path(mechanism, result, tol=tol,
+                             progress=lambda done, total: progress.update(analysing, completed=done))
     if out is not None:
-        _write_csv(out, mechanism, result, rows)
+        _write_csv(out, mechanism, steps)
         console.print(f"wrote {n} steps to {escape(str(out))} ({int(result.reached.sum())} assembled)")
     else:
-        _print_table(mechanism, result, rows)
-    _print_summary(mechanism, result, rows)
+        _print_table(mechanism, steps)
+    _print_summary(steps)
 
 
-def _print_table(mech: Mechanism, result: PathResult, rows: list[dict[str, Any]]) -> None:
+def _print_table(mech: Mechanism, steps: PathAnalysis) -> None:
+    result = steps.path
     table = Table(title=f"{escape(mech.name or 'mechanism')}: path from the file's pose")
     table.add_column("step", justify="right")
     for name in mech.inputs:
@@ -181,48 +163,41 @@ def _print_table(mech: Mechanism, result: PathResult, rows: list[dict[str, Any]]
     table.add_column("assembled")
     table.add_column("ratio", justify="right")
     table.add_column("singularity")
-    for k, row in enumerate(rows):
-        ratio = row["ratio"]
+    for k in range(len(result)):
+        ratio = steps.ratio[k]
         table.add_row(
             str(k),
             *(_fmt_deg(float(result.values[name][k])) for name in mech.inputs),
             "yes" if result.reached[k] else "[red]no[/red]",
             "—" if ratio is None else f"{ratio:.9g}",
-            row["singularity"] or ("[red]error[/red]" if row["error"] else "—"),
+            steps.type[k] or ("[red]error[/red]" if steps.error[k] else "—"),
         )
     console.print(table)
 
 
-def _print_summary(mech: Mechanism, result: PathResult, rows: list[dict[str, Any]]) -> None:
+def _print_summary(steps: PathAnalysis) -> None:
+    result = steps.path
     for dc, step in zip(result.dead_centres, result.dead_centre_steps):
         label = "dead centre" if dc.kind == "fold" else "branch point (branches cross; the path stops)"
         console.print(f"{label} at {escape(_describe(dc.values))} (first met by step {step})")
     missing = [k for k in range(len(result)) if not result.reached[k]]
     if missing:
-        by_reason: dict[str, list[int]] = {}
-        for k in missing:
-            by_reason.setdefault(_reason_key(result.reasons[k]), []).append(k)
-        for reason, steps in by_reason.items():
-            console.print(f"[yellow]not assembled[/yellow] at steps {_runs(steps)}: {escape(reason)}", highlight=False)
-    errors = [(k, row["error"]) for k, row in enumerate(rows) if row["error"]]
+        by_cause: dict[str, list[int]] = {}
+        for k in missing:  # the steps stopped by one dead centre share its cause
+            by_cause.setdefault(result.causes[k] or result.reasons[k], []).append(k)
+        for cause, ks in by_cause.items():
+            console.print(f"[yellow]not assembled[/yellow] at steps {_runs(ks)}: {escape(cause)}", highlight=False)
+    errors = [(k, e) for k, e in enumerate(steps.error) if e]
     for k, message in errors[:5]:
         err_console.print(f"warning: step {k}: analysis failed: {escape(message)}", highlight=False, soft_wrap=True)
-
-
-def _reason_key(reason: str) -> str:
-    """The reason without the step's own input value, so that steps group by cause."""
-    _, sep, tail = reason.partition(" is beyond ")
-    if sep:
-        return "beyond " + tail
-    _, sep, tail = reason.partition(" are beyond ")
-    return "beyond " + tail if sep else reason
 
 
 def _describe(values: dict[str, float]) -> str:
     return ", ".join(f"{k} = {math.degrees(v):.9g} deg" for k, v in values.items())
 
 
-def _write_csv(out: Path, mech: Mechanism, result: PathResult, rows: list[dict[str, Any]]) -> None:
+def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
+    result = steps.path
     header = ["step", *(f"{name}_deg" for name in mech.inputs), "assembled", "ratio", "singularity", "residual"]
     for j in mech.joints:
         header += [f"{j.name}_x", f"{j.name}_y", f"{j.name}_z"]
@@ -234,11 +209,12 @@ def _write_csv(out: Path, mech: Mechanism, result: PathResult, rows: list[dict[s
     with handle:
         writer = csv.writer(handle)
         writer.writerow(header)
-        for k, row in enumerate(rows):
+        for k in range(len(result)):
             reached = bool(result.reached[k])
+            ratio = steps.ratio[k]
             line: list[Any] = [k, *(f"{math.degrees(float(result.values[name][k])):.12g}" for name in mech.inputs)]
-            line += ["yes" if reached else "no", "" if row["ratio"] is None else f"{row['ratio']:.12g}",
-                     row["singularity"] or "", f"{result.residual[k]:.3g}" if reached else ""]
+            line += ["yes" if reached else "no", "" if ratio is None else f"{ratio:.12g}",
+                     steps.type[k] or "", f"{result.residual[k]:.3g}" if reached else ""]
             for jk in range(len(mech.joints)):
                 line += [f"{c:.15g}" for c in result.axes[k, jk]] if reached else ["", "", ""]
             line.append(result.reasons[k])

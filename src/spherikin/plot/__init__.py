@@ -29,8 +29,20 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..model import Mechanism
 
-__all__ = ["dataset_figure", "map_figure", "plane_figure", "sphere_figure", "sweep_figure", "write_figure", "write_report"]
+__all__ = [
+    "VIEWS",
+    "check_view",
+    "dataset_figure",
+    "map_figure",
+    "plane_figure",
+    "sphere_figure",
+    "sweep_figure",
+    "write_dataset_figure",
+    "write_figure",
+    "write_report",
+]
 
+#: The views of :func:`write_figure`.
 VIEWS = ("sphere", "plane")
 
 
@@ -47,8 +59,8 @@ def _scene(mech: Mechanism, axes: Any = None, inputs: dict[str, float] | None = 
     from ..errors import InputError
 
     if submechanism not in mech.inputs or len(mech.inputs) < 2:
-        raise InputError(f"--submechanism {submechanism!r}: expected an input of a mechanism with several inputs "
-                         f"(inputs: {', '.join(mech.inputs)})")
+        raise InputError(f"expected an input of a mechanism with several inputs (inputs: {', '.join(mech.inputs)})",
+                         "submechanism", value=submechanism)
     whole = analyze_pose(mech, axes).as_dict()
     sub = next(s for s in whole["submechanisms"] if s["input"] == submechanism)
     analysis = {"poles": sub["poles"], "ratio": sub["ratio"],
@@ -100,19 +112,78 @@ def write_figure(mech: Mechanism, out: str | Path, view: str = "sphere", axes: A
                  submechanism: str | None = None) -> Path:
     """Draw a view of a mechanism and write it; the format (PNG, SVG, PDF) is the suffix's.
 
+    Parameters
+    ----------
+    mech : Mechanism
+    out : str or Path
+        The file to write (.png, .svg or .pdf).
+    view : str
+        One of :data:`VIEWS`: "sphere" (:func:`sphere_figure`) or "plane"
+        (:func:`plane_figure`).
+    axes, kennedy, inputs, submechanism
+        As :func:`sphere_figure`.
+
+    Returns
+    -------
+    Path
+
     Raises
     ------
     InputError
-        For an unknown view or file suffix.
+        For an unknown view (``argument`` "view"), file suffix or directory (``argument`` "out").
     """
-    from ..errors import InputError
     from ._mpl import check_format, save
 
-    if view not in VIEWS:
-        raise InputError(f"--view {view!r}: expected one of {', '.join(VIEWS)}")
+    check_view(view)
     check_format(out)
     maker = sphere_figure if view == "sphere" else plane_figure
     return save(maker(mech, axes, kennedy=kennedy, inputs=inputs, submechanism=submechanism), out)
+
+
+def check_view(view: str) -> str:
+    """Check the name of a view: one of :data:`VIEWS`.
+
+    Raises
+    ------
+    InputError
+        ``argument`` "view", for another name.
+    """
+    from ..errors import InputError
+
+    if view not in VIEWS:
+        raise InputError(f"expected one of {', '.join(VIEWS)}", "view", value=view)
+    return view
+
+
+def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = None) -> Path:
+    """Draw the map (2-D) or sweep (1-D) figure of a Dataset and write it (PNG, SVG, PDF by suffix).
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset or str or Path
+        A Dataset of ``spherikin sweep`` / ``map``, or its NetCDF file.
+    out : str or Path
+        The file to write (.png, .svg or .pdf).
+    measure : str, optional
+        The condition whose measure shades a map (default: the smallest).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        For an unknown suffix or directory (``argument`` "out"), a missing or unreadable
+        file (``argument`` "data") or an unknown measure (``argument`` "measure").
+    """
+    from ._io import load_data
+    from ._mpl import check_format, save
+
+    check_format(out)
+    if isinstance(dataset, (str, Path)):
+        dataset = load_data(dataset)
+    return save(dataset_figure(dataset, measure=measure), out)
 
 
 def map_figure(dataset: Any, measure: str | None = None) -> Figure:

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ._io import check_directory
 
 try:  # matplotlib is an optional extra: spherikin[plot]
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -48,7 +49,8 @@ def check_format(path: str | Path) -> str:
     """
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
-        raise InputError(f"--out {str(path)!r}: expected a .png, .svg or .pdf file, got suffix {suffix or '(none)'!r}")
+        raise InputError(f"expected a .png, .svg or .pdf file, got suffix {suffix or '(none)'!r}", "out",
+                         value=str(path))
     return suffix[1:]
 
 
@@ -58,13 +60,16 @@ def save(fig: Figure, path: str | Path) -> Path:
     Raises
     ------
     InputError
-        For an unknown suffix or a directory that does not exist.
+        For an unknown suffix, a directory that does not exist or a file that cannot be
+        written (``argument`` "out").
     """
     fmt = check_format(path)
     p = Path(path)
-    if p.parent and not p.parent.exists():
-        raise InputError(f"--out {str(path)!r}: the directory {str(p.parent)!r} does not exist")
-    fig.savefig(p, format=fmt, dpi=DPI, facecolor="white")
+    check_directory(path)
+    try:
+        fig.savefig(p, format=fmt, dpi=DPI, facecolor="white")
+    except OSError as exc:
+        raise InputError(f"cannot write: {exc.strerror}", "out", value=str(path)) from None
     return p
 
 

@@ -60,7 +60,7 @@ def _measure(ds: Any, measure: str | None) -> tuple[np.ndarray | None, str]:
         return values, "smallest measure"
     key = measure.removeprefix("measure_")
     if key not in names:
-        raise InputError(f"measure {measure!r}: the dataset has {', '.join(names)}")
+        raise InputError(f"the dataset has {', '.join(names)}", "measure", value=measure)
     return np.asarray(ds[f"measure_{key}"].values, dtype=float), f"measure {key}"
 
 

@@ -15,7 +15,6 @@ import html
 import io
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -29,10 +28,11 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 import itertools
 
-from ..analysis import analyze_pose
-from ..errors import InputError, SpherikinError
+from ..errors import InputError
 from ..model import Mechanism
-from .scene import Scene, arc_points, build_scene, circle_points, visible_end
+from ._io import check_directory, load_data, write_text
+from .frames import Frame, compute_frames, singular_turns, sweep_along
+from .scene import Scene, arc_points, circle_points, visible_end
 from .style import (
     GUIDE_COLOR,
     JOINT_EDGE,
@@ -48,114 +48,12 @@ PLOT_ID = "sphere-view"
 #: Intervals of the report's own sweep over the slider's range (each singularity crossed
 #: is then located exactly, whatever the spacing).
 SWEEP_SAMPLES = 180
+#: Most slider steps of a report (each is a pose in the page).
+MAX_FRAMES = 2000
 #: Coordinates in the page are rounded to this many decimals (1e-4 of the sphere's radius).
 DECIMALS = 4
 _AXIS = {"range": [-1.05, 1.05], "showbackground": False, "showgrid": False, "zeroline": False,
          "showticklabels": False, "showspikes": False}
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One pose along the input path.
-
-    Attributes
-    ----------
-    turn : float
-        Turn of the first input from the file's pose, radians.
-    scene : Scene or None
-        None where the mechanism does not assemble (or the path stopped before).
-    note : str
-        Why there is no pose, or an empty string.
-    analysis : dict or None
-        ``analyze_pose(...).as_dict()`` of the pose.
-    """
-
-    turn: float
-    scene: Scene | None
-    note: str
-    analysis: dict[str, Any] | None
-
-
-# ---------------------------------------------------------------------- poses along the path
-def _solve_along(mech: Mechanism, name: str, turns: np.ndarray) -> tuple[list[tuple[np.ndarray | None, str]], list[Any]]:
-    """Poses for the first input's turns (others held), traced from the file's pose outwards.
-
-    The position analysis's path tracer keeps the pose on the file's branch; beyond an
-    input dead centre the steps are reported unreached, with the located dead centre.
-
-    Returns
-    -------
-    poses : list of (ndarray (J, 3) or None, str)
-        Per turn: the pose, or None and why not.
-    dead_centres : list of DeadCentre
-        Located on the way.
-    """
-    try:
-        from .. import position
-    except ImportError:
-        position = None  # type: ignore[assignment]
-    out: list[tuple[np.ndarray | None, str]] = [(None, "")] * len(turns)
-    if position is None or not hasattr(position, "trace_path"):
-        for k, t in enumerate(turns):
-            out[k] = (mech.axes, "") if abs(t) < 1e-12 else (None, "the position analysis is not available")
-        return out, []
-    zero = int(np.argmin(np.abs(turns)))
-    dead: list[Any] = []
-    for idx in (list(range(zero, len(turns))), list(range(zero, -1, -1))):
-        result = position.trace_path(mech, {name: turns[idx]})
-        for k, i in enumerate(idx):
-            out[i] = (np.asarray(result.axes[k]), "") if result.reached[k] else (None, result.reasons[k] or "not reached")
-        dead.extend(result.dead_centres)
-    return out, dead
-
-
-def compute_frames(mech: Mechanism, span: tuple[float, float] = (-math.pi, math.pi), count: int = 73,
-                   extra: list[float] | tuple[float, ...] = ()) -> list[Frame]:
-    """Frames along the first input's range: pose, scene and analysis of each.
-
-    Parameters
-    ----------
-    mech : Mechanism
-    span : (float, float)
-        Start and stop of the first input's turn from the file's pose, radians.
-    count : int
-        Number of evenly spaced turns (the file's pose, turn 0, is added where in range).
-    extra : sequence of float
-        Further turns (radians) to include, e.g. located singular poses.
-
-    Returns
-    -------
-    list of Frame
-        Sorted by turn.
-    """
-    start, stop = span
-    start, stop = min(start, stop), max(start, stop)
-    turns = np.linspace(start, stop, count)
-    if start <= 0.0 <= stop and not np.any(np.abs(turns) < 1e-12):
-        turns = np.sort(np.append(turns, 0.0))
-    for t in extra:
-        if start <= t <= stop and not np.any(np.abs(turns - t) < 1e-9):
-            turns = np.sort(np.append(turns, float(t)))
-    name = mech.inputs[0]
-    poses, dead = _solve_along(mech, name, turns)
-    for dc in dead:  # the located dead centres (type II) become steps of their own
-        t = float(dc.values[name])
-        if start <= t <= stop and not np.any(np.abs(turns - t) < 1e-9):
-            k = int(np.searchsorted(turns, t))
-            turns = np.insert(turns, k, t)
-            poses.insert(k, (np.asarray(dc.axes), ""))
-    base_view = build_scene(mech, analysis={"poles": []}).view
-    frames = []
-    for t, (axes, note) in zip(turns, poses):
-        if axes is None:
-            frames.append(Frame(float(t), None, note or "not assembled", None))
-            continue
-        analysis = analyze_pose(mech, axes).as_dict()
-        inputs = {n: 0.0 for n in mech.inputs}
-        inputs[name] = math.degrees(float(t))
-        scene = build_scene(mech, axes, analysis, inputs=inputs, view=base_view)
-        frames.append(Frame(float(t), scene, "", analysis))
-    return frames
 
 
 # ---------------------------------------------------------------------- plotly traces
@@ -362,65 +260,6 @@ def sweep_traces(frames: list[Frame], input_name: str) -> go.Figure:
     return fig
 
 
-# ---------------------------------------------------------------------- dataset parts
-def load_data(data: str | Path) -> Any:
-    """Read a dataset of ``spherikin sweep`` / ``map`` (NetCDF).
-
-    Raises
-    ------
-    InputError
-        If it is missing or unreadable.
-    """
-    try:
-        import xarray as xr
-    except ImportError:
-        raise InputError("--data needs xarray: pip install 'spherikin[sweep]'") from None
-    if not Path(data).is_file():
-        raise InputError(f"{str(data)!r}: no such dataset file")
-    try:
-        return xr.load_dataset(data)
-    except Exception as exc:  # noqa: BLE001 - any reader failure is bad input
-        raise InputError(f"{str(data)!r}: not a readable dataset ({exc})") from None
-
-
-def sweep_along(mech: Mechanism, span: tuple[float, float], step: float) -> tuple[Any, str]:
-    """A 1-D sweep of the first input over `span` (radians), others held, by :mod:`spherikin.sweeps`.
-
-    Returns
-    -------
-    dataset : xarray.Dataset or None
-        None where the sweep module or xarray is not available, or the sweep failed.
-    note : str
-        Why there is no dataset.
-    """
-    try:
-        from .. import sweeps
-    except ImportError as exc:
-        return None, f"no sweep ({exc})"
-    a, b = (math.degrees(v) for v in span)
-    try:
-        spec = sweeps.SweepSpec(axes=(sweeps.Axis(mech.inputs[0], min(a, b), max(a, b), math.degrees(step)),))
-        return sweeps.run(mech, spec), ""
-    except SpherikinError as exc:
-        return None, f"the sweep failed: {exc}"
-
-
-def singular_turns(ds: Any, mech: Mechanism) -> list[float]:
-    """Located singular poses of a 1-D sweep of the first input, as its turns (radians).
-
-    Only where every other input of the located pose is 0 (held at the file's pose).
-    """
-    name = mech.inputs[0]
-    if ds is None or "singular" not in ds.dims or f"singular_{name}" not in ds:
-        return []
-    out = []
-    for k in range(ds.sizes["singular"]):
-        others = [float(ds[f"singular_{n}"].values[k]) for n in mech.inputs[1:] if f"singular_{n}" in ds]
-        if all(abs(v) < 1e-9 for v in others):
-            out.append(math.radians(float(ds[f"singular_{name}"].values[k])))
-    return out
-
-
 def _dataset_parts(ds: Any) -> tuple[str, list[list[str]]]:
     """The map/sweep figure of a dataset as an inline PNG, and its located singular poses."""
     if ds is None:
@@ -530,8 +369,8 @@ def report_html(mech: Mechanism, frames: list[Frame], dataset: Any = None, sourc
         parts.append("</ul>")
     if not singular and not along:
         parts.append("<p>None along the slider's path" + ("" if dataset is not None else
-                     " (give --data with a dataset of <code>spherikin sweep</code> or <code>map</code> for located "
-                     "singular poses)") + ".</p>")
+                     " (a dataset of <code>spherikin sweep</code> or <code>map</code> given to the report adds the "
+                     "located singular poses)") + ".</p>")
     if dataset_note:
         parts.append(f"<p class='muted'>{html.escape(dataset_note)}</p>")
     stopped = [f for f in frames if f.scene is None]
@@ -574,7 +413,7 @@ def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = Non
         singular poses are included. Without it, a sweep of the first input over `span`
         is computed (where :mod:`spherikin.sweeps` is available and `sweep` is true).
     frames : int
-        Number of slider steps over `span`.
+        Number of slider steps over `span`, from 2 to :data:`MAX_FRAMES`.
     span : (float, float)
         Range of the first input's turn from the file's pose, radians.
     source : str
@@ -589,11 +428,12 @@ def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = Non
     Raises
     ------
     InputError
-        For an unwritable path or an unreadable dataset.
+        For a number of frames out of range (``argument`` "frames"), an unwritable path
+        (``argument`` "out") or an unreadable dataset (``argument`` "data").
     """
-    p = Path(out)
-    if p.parent and not p.parent.exists():
-        raise InputError(f"--out {str(out)!r}: the directory {str(p.parent)!r} does not exist")
+    if not 2 <= frames <= MAX_FRAMES:
+        raise InputError(f"expected between 2 and {MAX_FRAMES}", "frames", value=frames)
+    check_directory(out)
     note = ""
     if data is not None:
         dataset = load_data(data)
@@ -607,11 +447,7 @@ def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = Non
         dataset = None
     steps = compute_frames(mech, span, frames, extra=singular_turns(dataset, mech))
     text = report_html(mech, steps, dataset, source, dataset_note=note)
-    try:
-        p.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"--out {str(out)!r}: cannot write: {exc.strerror}") from None
-    return p
+    return write_text(out, text)
 
 
 __all__ = [
