@@ -144,6 +144,7 @@ def test_parameter_angles_are_bounded():
     from spherikin.spec import load_mechanism
 
     mech = load_mechanism("four-bar")
-    with pytest.raises(InputError, match=r"--param 'B\.polar=1e300:1e300:1': expected angles within \+-360 degrees"):
+    with pytest.raises(InputError, match=r"'B\.polar=1e300:1e300:1': expected angles within \+-360 degrees") as err:
         parse_parameter("B.polar=1e300:1e300:1", mech)
+    assert err.value.argument == "parameters"
     assert parse_parameter("B.polar=10:20:5", mech).axis.start == 10.0

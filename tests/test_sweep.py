@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 
 import numpy as np
 import pytest
@@ -18,14 +17,15 @@ import xarray as xr
 
 from randmech import random_five_bar, random_four_bar, random_stephenson, random_watt
 from spherikin import sweeps as sw
+from spherikin.analysis import analyze_multi_dof, analyze_single_dof
 from spherikin.backends import compiled
 from spherikin.cli import main
 from spherikin.families import five_r, four_bar
 from spherikin.geometry import rotation_matrix
-from spherikin.kinematics.singularity import analyze_multi_dof, analyze_single_dof
 from spherikin.model import Mechanism
 from spherikin.position import closed_form_modes
 from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
+from spherikin.sweeps import compute as sweep_compute
 
 DEG = math.pi / 180
 
@@ -360,12 +360,13 @@ def test_cli_ctrl_c_keeps_a_valid_file_and_resume_completes_it(tmp_path, monkeyp
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(sys.modules[sw.run.__module__], "compute_chunk", flaky)
+    # run() looks compute_chunk up in its own module each time it computes a chunk
+    monkeypatch.setattr(sweep_compute, "compute_chunk", flaky)
     assert main([*args, "--out", str(out)]) == 130
     assert "--resume" in capsys.readouterr().err
     with xr.open_dataset(out) as ds:
         assert int(ds["computed"].values.sum()) == 80
-    monkeypatch.setattr(sys.modules[sw.run.__module__], "compute_chunk", real)
+    monkeypatch.setattr(sweep_compute, "compute_chunk", real)
     assert main([*args, "--out", str(out), "--resume"]) == 0
     with xr.open_dataset(out) as a, xr.open_dataset(ref) as b:
         _same(a.load(), b.load())

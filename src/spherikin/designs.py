@@ -18,8 +18,9 @@ turn with no singularity and no dead centre) and ``singular_count_X``.
 The grid is cut into chunks of designs; each chunk is one task of a dask.distributed
 cluster (``scheduler``: an address, a :class:`distributed.Client`, ``None`` for a
 :class:`distributed.LocalCluster` on this machine, or ``"inline"`` to run in this
-process). Interrupted runs keep the designs computed (``computed``) in the NetCDF file
-and ``resume`` completes them.
+process). The chunks run through the resumable runner of the sweeps
+(:mod:`spherikin.sweeps.runner`): interrupted runs keep the designs computed
+(``computed``) in the NetCDF file and ``resume`` completes them.
 """
 
 from __future__ import annotations
@@ -27,8 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import product
 from typing import Any
@@ -37,10 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError, SpherikinError
-from .kinematics.singularity import TOL
 from .model import Mechanism
 from .spec import mechanism_as_dict, mechanism_from_dict
-from .sweeps import Axis, Poser, ResumeError, locate_1d, open_dataset, write_dataset
+from .sweeps import Axis, Poser, locate_1d, runner
+from .tolerances import TOL
 
 FloatArray = NDArray[np.float64]
 
@@ -84,29 +84,41 @@ class DesignSpec:
 def parse_parameter(text: str, mech: Mechanism) -> Parameter:
     """``JOINT.polar=START:STOP:STEP`` or ``JOINT.azimuth=...`` (degrees).
 
+    Parameters
+    ----------
+    text : str
+        The parameter, e.g. ``"B.polar=10:20:5"``.
+    mech : Mechanism
+        Whose joint it names.
+
+    Returns
+    -------
+    Parameter
+
     Raises
     ------
     InputError
+        Argument ``"parameters"``, the text as value.
     """
     name, sep, rng = text.partition("=")
     joint, dot, kind = name.strip().rpartition(".")
     parts = rng.split(":")
     if not sep or not dot or len(parts) != 3:
-        raise InputError(f"--param {text!r}: expected JOINT.polar=START:STOP:STEP or JOINT.azimuth=..., in degrees")
+        raise InputError("expected JOINT.polar=START:STOP:STEP or JOINT.azimuth=..., in degrees", "parameters", value=text)
     if joint not in mech.joint_index:
-        raise InputError(f"--param {text!r}: {joint!r} is not a joint; joints are {', '.join(mech.joint_index)}")
+        raise InputError(f"{joint!r} is not a joint; joints are {', '.join(mech.joint_index)}", "parameters", value=text)
     if kind not in PARAMETER_KINDS:
-        raise InputError(f"--param {text!r}: expected .polar or .azimuth after the joint name, got .{kind}")
+        raise InputError(f"expected .polar or .azimuth after the joint name, got .{kind}", "parameters", value=text)
     try:
         start, stop, step = (float(p) for p in parts)
     except ValueError:
-        raise InputError(f"--param {text!r}: START, STOP and STEP must be numbers of degrees") from None
+        raise InputError("START, STOP and STEP must be numbers of degrees", "parameters", value=text) from None
     if not all(math.isfinite(v) for v in (start, stop, step)) or step <= 0 or stop < start:
-        raise InputError(f"--param {text!r}: expected finite START <= STOP and STEP > 0")
+        raise InputError("expected finite START <= STOP and STEP > 0", "parameters", value=text)
     if max(abs(start), abs(stop)) > 360.0:
-        raise InputError(f"--param {text!r}: expected angles within +-360 degrees, got {start:g}:{stop:g}")
+        raise InputError(f"expected angles within +-360 degrees, got {start:g}:{stop:g}", "parameters", value=text)
     if (stop - start) / step > 100_000:
-        raise InputError(f"--param {text!r}: more than 100,000 values")
+        raise InputError("more than 100,000 values", "parameters", value=text)
     return Parameter(joint, kind, Axis(f"{joint}.{kind}", start, stop, step))
 
 
@@ -291,7 +303,7 @@ def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
     try:
         client = Client(str(scheduler), timeout=10)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--scheduler {scheduler!r}: cannot connect ({exc})") from None
+        raise InputError(f"cannot connect ({exc})", "scheduler", value=scheduler) from None
     return client, client.close
 
 
@@ -323,84 +335,82 @@ def run_design(
     resume : bool
         Complete the file `out` (made with the same mechanism and arguments).
     progress : callable (done, total), optional
-        Called as chunks finish; may raise to interrupt.
+        Called with the number of chunks done: once at the start where an earlier run
+        did some, then as chunks finish; may raise to interrupt.
+    checkpoint_seconds : float
+        Seconds between writes of `out` while computing.
 
     Returns
     -------
     xarray.Dataset
+
+    Raises
+    ------
+    InputError
+        For bad arguments (``"parameters"``, ``"inputs"``, ``"out"``, ``"resume"``,
+        ``"scheduler"``); ResumeError where `out` was made by another design sweep.
     """
     _check(mech, spec)
-    ds = None
-    if resume:
-        if out is None or not os.path.exists(out):
-            raise InputError(f"--resume: no file {os.fspath(out) if out else ''!r} to resume")
-        ds = open_dataset(out)
-        if ds.attrs.get("spec") != spec.as_json(mech):
-            raise ResumeError(f"--resume: {os.fspath(out)} was made with another mechanism or other arguments")
-    if ds is None:
-        ds = empty_design_dataset(mech, spec)
-    total = int(np.prod(spec.shape))
+    if out is not None:
+        runner.check_out(out)
+    ds = runner.start(out, spec.as_json(mech), lambda: empty_design_dataset(mech, spec), resume)
+    size = max(1, chunk)
     todo = [int(i) for i in np.nonzero(~ds["computed"].values.reshape(-1))[0]]
-    chunks = [todo[s:s + max(1, chunk)] for s in range(0, len(todo), max(1, chunk))]
-    n_chunks_total = math.ceil(total / max(1, chunk))
-    done = n_chunks_total - len(chunks)
+    chunks = [todo[s:s + size] for s in range(0, len(todo), size)]
     mech_dict = mechanism_as_dict(mech)
     text = spec.as_json(mech)
-    last = time.monotonic()
 
-    def checkpoint(force: bool = False) -> None:
-        nonlocal last
-        if out is not None and (force or time.monotonic() - last >= checkpoint_seconds):
-            write_dataset(ds, out)
-            last = time.monotonic()
-
-    try:
+    def compute(ks: Sequence[int]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
         if scheduler == "inline":
-            for c in chunks:
-                _store(ds, spec, evaluate_designs(mech_dict, text, c))
-                done += 1
-                checkpoint()
-                if progress is not None:
-                    progress(done, n_chunks_total)
-        elif chunks:
-            from distributed import as_completed
+            for k in ks:
+                yield k, evaluate_designs(mech_dict, text, chunks[k])
+        elif ks:
+            yield from _on_cluster(scheduler, mech_dict, text, {k: chunks[k] for k in ks})
 
-            client, close = _client(scheduler)
-            futures = []
-            try:
-                mech_future = client.scatter(mech_dict, broadcast=True)
-                futures = [client.submit(evaluate_designs, mech_future, text, c, pure=False) for c in chunks]
-                for fut in as_completed(futures):
-                    _store(ds, spec, fut.result())
-                    done += 1
-                    checkpoint()
-                    if progress is not None:
-                        progress(done, n_chunks_total)
-            finally:
-                for f in futures:
-                    if not f.done():
-                        f.cancel()
-                close()
+    def store(ds: Any, k: int, rows: list[dict[str, Any]]) -> None:
+        _store(ds, spec, rows)
+
+    def finish(ds: Any) -> Any:
         ds.attrs["complete"] = int(bool(ds["computed"].values.all()))
-    except BaseException:
-        ds.attrs["complete"] = 0
-        checkpoint(force=True)
-        raise
-    checkpoint(force=True)
-    return ds
+        return ds
+
+    n_done = math.ceil(int(np.prod(spec.shape)) / size) - len(chunks)
+    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=n_done + len(chunks),
+                             progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish)
+
+
+def _on_cluster(scheduler: Any, mech_dict: dict[str, Any], text: str,
+                chunks: Mapping[int, list[int]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    """Evaluate chunks of designs as tasks of a dask.distributed cluster, yielding each
+    chunk's number and rows as it finishes; outstanding tasks are cancelled when closed."""
+    from distributed import as_completed
+
+    client, close = _client(scheduler)
+    futures: dict[Any, int] = {}
+    try:
+        mech_future = client.scatter(mech_dict, broadcast=True)
+        futures = {client.submit(evaluate_designs, mech_future, text, c, pure=False): k for k, c in chunks.items()}
+        for fut in as_completed(list(futures)):
+            yield futures[fut], fut.result()
+    finally:
+        for f in futures:
+            if not f.done():
+                f.cancel()
+        close()
 
 
 def _check(mech: Mechanism, spec: DesignSpec) -> None:
+    """Raise InputError (argument ``"parameters"`` or ``"inputs"``) for a bad DesignSpec."""
     if not spec.parameters:
-        raise InputError("expected at least one --param JOINT.polar=... or JOINT.azimuth=...")
+        raise InputError("expected at least one JOINT.polar=... or JOINT.azimuth=...", "parameters")
     names = [p.name for p in spec.parameters]
     if len(set(names)) != len(names):
-        raise InputError("a design parameter is given twice")
+        raise InputError("a design parameter is given twice", "parameters")
     for a in spec.inputs:
         if a.name not in mech.inputs:
-            raise InputError(f"--input {a.name}: not an input joint; inputs are {', '.join(mech.inputs)}")
+            raise InputError(f"not an input joint; inputs are {', '.join(mech.inputs)}", "inputs", key=a.name)
         if not a.start <= 0.0 <= a.stop:
-            raise InputError(f"--input {a.name}: the range must contain 0 (the design's file pose)")
+            raise InputError("the range must contain 0 (the design's file pose)", "inputs", key=a.name)
 
 
 def default_inputs(mech: Mechanism, given: Mapping[str, Axis] | None = None, step: float = 2.0) -> tuple[Axis, ...]:

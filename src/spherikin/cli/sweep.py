@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import json
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -43,22 +41,6 @@ def _ranges(items: list[str] | None, mech: Mechanism, option: str = "--input") -
 def _held(items: list[str] | None, mech: Mechanism) -> dict[str, float]:
     """``NAME=DEG`` for the held inputs, kept in degrees."""
     return parse_input_values(items, mech, "--hold", in_degrees=True)
-
-
-def _check_out(out: Path) -> None:
-    """Fail before any work where the NetCDF file ``--out`` cannot be written.
-
-    Raises
-    ------
-    InputError
-    """
-    if out.is_dir():
-        raise InputError(f"--out {str(out)!r}: is a directory, expected a file")
-    parent = out.parent
-    if not parent.is_dir():
-        raise InputError(f"--out {str(out)!r}: the directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"--out {str(out)!r}: cannot write in the directory {str(parent)!r}")
 
 
 @contextmanager
@@ -128,8 +110,7 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
                          f"got {len(ranges)}")
     check_tol(tol)
     if chunk < 1:
-        raise InputError(f"--chunk: expected a positive number of samples, got {chunk}")
-    _check_out(out)
+        raise InputError(f"expected a positive number of samples, got {chunk}", "chunk")
     held = _held(hold, mechanism)
     spec = sw.spec_from_ranges(ranges, held, tol, branch)
     with _progress(progress and not json_out) as update:
@@ -211,9 +192,8 @@ def design_command(
     params = tuple(dz.parse_parameter(p, mechanism) for p in (param or []))
     given = {n: sw.Axis(n, *r) for n, r in _ranges(input, mechanism).items()}
     if chunk < 1:
-        raise InputError(f"--chunk: expected a positive number of designs, got {chunk}")
+        raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
-    _check_out(out)
     spec = dz.DesignSpec(params, dz.default_inputs(mechanism, given), tol)
     with _progress(progress and not json_out) as update:
         try:
@@ -240,4 +220,3 @@ def design_command(
     if not summary["complete"]:
         console.print("[yellow]incomplete[/yellow]: run again with --resume to complete it")
     console.print(f"wrote {escape(str(out))}", highlight=False)
-    _ = json

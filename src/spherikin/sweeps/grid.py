@@ -1,0 +1,193 @@
+"""What a sweep or a map computes: the swept inputs' grids, the held inputs, the checks.
+
+A :class:`SweepSpec` holds one (sweep) or two (map) :class:`Axis` in degrees, the other
+inputs' held offsets (degrees), the tolerance and the branch; it is stored in the
+Dataset (attribute ``spec``) and compared on resuming. The computation works in
+radians: :func:`input_vectors` gives the input vectors of the grid, :func:`row_chunks`
+cuts it into chunks of rows of the first swept input.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..model import Mechanism
+from ..spec import mechanism_as_dict
+from ..tolerances import TOL
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept input: its name and start, stop, step in degrees (stop included).
+
+    Attributes
+    ----------
+    name : str
+        The input joint (or, for a design sweep, the parameter).
+    start, stop, step : float
+        Degrees; ``start <= stop``, ``step > 0``.
+    """
+
+    name: str
+    start: float
+    stop: float
+    step: float
+
+    @property
+    def degrees(self) -> FloatArray:
+        """The samples, shape (n,), degrees: ``start + k step`` up to ``stop``."""
+        n = math.floor((self.stop - self.start) / self.step + 1e-9) + 1
+        return np.asarray(self.start + self.step * np.arange(max(n, 1)), dtype=float)
+
+    @property
+    def radians(self) -> FloatArray:
+        """The samples, shape (n,), radians."""
+        return np.asarray(np.radians(self.degrees), dtype=float)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep or map computes (stored in the file, checked on resuming).
+
+    Attributes
+    ----------
+    axes : tuple of Axis
+        One (sweep) or two (map) swept inputs.
+    held : dict[str, float]
+        The other inputs' offsets, degrees (0 where not given).
+    tol : float
+        Tolerance of the singularity conditions.
+    branch : int or None
+        Closed-form assembly mode (None: the file's), see
+        :class:`~spherikin.sweeps.poser.Poser`.
+    """
+
+    axes: tuple[Axis, ...]
+    held: dict[str, float] = field(default_factory=dict)
+    tol: float = TOL
+    branch: int | None = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The grid's shape: the number of samples of each swept input."""
+        return tuple(len(a.degrees) for a in self.axes)
+
+    def as_json(self, mech: Mechanism) -> str:
+        """The mechanism and the arguments as canonical JSON (the Dataset's ``spec``)."""
+        return json.dumps({
+            "mechanism": mechanism_as_dict(mech),
+            "axes": [[a.name, a.start, a.stop, a.step] for a in self.axes],
+            "held": {k: float(v) for k, v in sorted(self.held.items())},
+            "tol": self.tol,
+            "branch": self.branch,
+        }, sort_keys=True)
+
+
+def spec_from_ranges(ranges: Mapping[str, tuple[float, float, float]], held: Mapping[str, float] | None = None,
+                     tol: float = TOL, branch: int | None = None) -> SweepSpec:
+    """A SweepSpec from ``{name: (start, stop, step)}`` in degrees.
+
+    Parameters
+    ----------
+    ranges : mapping of str to (float, float, float)
+        The swept inputs (one or two), degrees.
+    held : mapping of str to float, optional
+        Offsets of other inputs, degrees.
+    tol : float
+    branch : int, optional
+
+    Returns
+    -------
+    SweepSpec
+    """
+    return SweepSpec(tuple(Axis(n, *map(float, r)) for n, r in ranges.items()),
+                     {k: float(v) for k, v in (held or {}).items()}, float(tol), branch)
+
+
+def check_spec(mech: Mechanism, spec: SweepSpec) -> None:
+    """Check a SweepSpec against a mechanism.
+
+    Raises
+    ------
+    InputError
+        Not one or two swept inputs, an input swept twice or both swept and held; a
+        name that is not an input (argument ``"ranges"`` or ``"held"``, key the name);
+        a range that is not ``start <= stop`` with ``step > 0`` (``"ranges"``).
+    """
+    names = [a.name for a in spec.axes]
+    if not 1 <= len(names) <= 2:
+        raise InputError(f"expected one or two swept inputs, got {len(names)}")
+    for argument, given in (("ranges", names), ("held", list(spec.held))):
+        for n in given:
+            if n not in mech.inputs:
+                raise InputError(f"not an input joint; inputs are {', '.join(mech.inputs)}", argument, key=n)
+    if len(set(names)) != len(names):
+        raise InputError("an input is swept twice")
+    if set(names) & set(spec.held):
+        raise InputError(f"input {min(set(names) & set(spec.held))!r} is both swept and held")
+    for a in spec.axes:
+        if not (math.isfinite(a.start) and math.isfinite(a.stop) and math.isfinite(a.step)) or a.step <= 0 \
+                or a.stop < a.start:
+            raise InputError(f"expected START <= STOP and STEP > 0, got {a.start}:{a.stop}:{a.step}", "ranges",
+                             key=a.name)
+
+
+def input_vectors(mech: Mechanism, spec: SweepSpec, rows: slice | None = None) -> FloatArray:
+    """The input vectors of the grid.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    spec : SweepSpec
+    rows : slice, optional
+        Rows of the first swept input (default all).
+
+    Returns
+    -------
+    ndarray, shape (n_0, [n_1,] n_inputs)
+        Radians, in ``mech.inputs`` order; held inputs at their offsets.
+    """
+    grids = [a.radians for a in spec.axes]
+    if rows is not None:
+        grids[0] = grids[0][rows]
+    mesh = np.meshgrid(*grids, indexing="ij")
+    shape = mesh[0].shape
+    out = np.zeros((*shape, len(mech.inputs)))
+    for i, name in enumerate(mech.inputs):
+        if name in spec.held:
+            out[..., i] = math.radians(spec.held[name])
+    for a, m in zip(spec.axes, mesh):
+        out[..., mech.inputs.index(a.name)] = m
+    return out
+
+
+def row_chunks(spec: SweepSpec, chunk_points: int) -> list[slice]:
+    """Cut the grid into chunks of whole rows of the first swept input.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    chunk_points : int
+        Samples per chunk (at least one row).
+
+    Returns
+    -------
+    list of slice
+        Rows of the first swept input, in order, covering the grid.
+    """
+    n0 = spec.shape[0]
+    per_row = int(np.prod(spec.shape[1:])) if len(spec.axes) > 1 else 1
+    rows = max(1, chunk_points // max(per_row, 1))
+    return [slice(s, min(n0, s + rows)) for s in range(0, n0, rows)]
+
+
+__all__ = ["Axis", "SweepSpec", "check_spec", "input_vectors", "row_chunks", "spec_from_ranges"]

@@ -1,0 +1,173 @@
+"""One resumable, chunked run that writes a NetCDF file and loses nothing on interruption.
+
+Both the sweeps and maps (:func:`spherikin.sweeps.run`) and the design sweeps
+(:func:`spherikin.designs.run_design`) run through here:
+
+* :func:`check_out` fails before any work where the file cannot be written;
+* :func:`start` gives the Dataset to fill: a new one, or, on resuming, the file's own
+  after checking that it was made by the same run (its attribute ``spec``);
+* :func:`run_chunks` stores each finished chunk in the Dataset, writes it at least
+  every ``checkpoint_seconds`` and at the end, and after an interruption
+  (KeyboardInterrupt or any exception) writes what was computed, attribute
+  ``complete`` 0, before the exception propagates.
+
+Chunks are numbered; the caller gives the numbers still to compute and a callable that
+computes them, yielding each chunk as it finishes, in any order (in this process, or
+as the tasks of a cluster finish).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+from ..errors import NO_VALUE, InputError
+from .dataset import open_dataset, write_dataset
+
+R = TypeVar("R")
+
+
+class ResumeError(InputError):
+    """A file to resume was made by another run (another mechanism or other arguments).
+
+    Its ``argument`` is ``"resume"``.
+    """
+
+    def __init__(self, reason: str, argument: str | None = "resume", *, key: str | None = None,
+                 value: Any = NO_VALUE) -> None:
+        super().__init__(reason, argument, key=key, value=value)
+
+
+def check_out(out: str | os.PathLike[str]) -> None:
+    """Fail before any work where the NetCDF file `out` cannot be written.
+
+    Raises
+    ------
+    InputError
+        (argument ``"out"``, the path as value) where `out` is a directory or its
+        directory does not exist or cannot be written in.
+    """
+    path = Path(out)
+    if path.is_dir():
+        raise InputError("is a directory, expected a file", "out", value=str(path))
+    parent = path.parent
+    if not parent.is_dir():
+        raise InputError(f"the directory {str(parent)!r} does not exist", "out", value=str(path))
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"cannot write in the directory {str(parent)!r}", "out", value=str(path))
+
+
+def start(out: str | os.PathLike[str] | None, spec: str, empty: Callable[[], Any], resume: bool) -> Any:
+    """The Dataset a run fills.
+
+    Parameters
+    ----------
+    out : path or None
+        The run's file.
+    spec : str
+        The run's mechanism and arguments as canonical JSON (attribute ``spec``).
+    empty : callable () -> xarray.Dataset
+        A new Dataset with nothing computed.
+    resume : bool
+        Continue the file `out` instead.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    InputError
+        (argument ``"resume"``) where there is no file `out` to resume.
+    ResumeError
+        Where `out` was made by another run.
+    """
+    if not resume:
+        return empty()
+    if out is None or not os.path.exists(out):
+        raise InputError(f"no file {os.fspath(out) if out else ''!r} to resume", "resume")
+    ds = open_dataset(out)
+    if ds.attrs.get("spec") != spec:
+        raise ResumeError(f"{os.fspath(out)} was made with another mechanism or other arguments; "
+                          "give the same ones, or do not resume")
+    return ds
+
+
+def run_chunks(
+    ds: Any,
+    out: str | os.PathLike[str] | None,
+    todo: Sequence[int],
+    compute: Callable[[Sequence[int]], Iterable[tuple[int, R]]],
+    store: Callable[[Any, int, R], None],
+    *,
+    total: int,
+    progress: Callable[[int, int], None] | None = None,
+    checkpoint_seconds: float = 10.0,
+    finish: Callable[[Any], Any] | None = None,
+) -> Any:
+    """Compute the chunks still to do, store them, checkpoint, finish, write.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        From :func:`start`; filled in place by `store`.
+    out : path or None
+        Written atomically at least every `checkpoint_seconds`, at the end, and after
+        an interruption (then with attribute ``complete`` 0).
+    todo : sequence of int
+        The numbers of the chunks still to compute.
+    compute : callable (chunk numbers) -> iterable of (int, result)
+        Computes the chunks given, yielding each one's number and result as it
+        finishes (any order). A generator is closed when the run stops early, so its
+        ``finally`` can cancel outstanding work.
+    store : callable (ds, chunk number, result)
+        Puts one chunk's result into the Dataset.
+    total : int
+        The number of chunks, those done earlier included.
+    progress : callable (done, total), optional
+        Called with the number of chunks done: once at the start where some were done
+        in an earlier run, then as chunks finish. May raise to interrupt.
+    checkpoint_seconds : float
+    finish : callable (ds) -> xarray.Dataset, optional
+        The work after the chunks (its result is written and returned); an exception
+        in it is an interruption too.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    done = total - len(todo)
+    last = time.monotonic()
+    try:
+        if progress is not None and done:
+            progress(done, total)
+        finished = iter(compute(todo))
+        try:
+            for k, result in finished:
+                store(ds, k, result)
+                done += 1
+                if out is not None and time.monotonic() - last >= checkpoint_seconds:
+                    write_dataset(ds, out)
+                    last = time.monotonic()
+                if progress is not None:
+                    progress(done, total)
+        finally:
+            close = getattr(finished, "close", None)
+            if close is not None:
+                close()
+        if finish is not None:
+            ds = finish(ds)
+    except BaseException:
+        ds.attrs["complete"] = 0
+        if out is not None:
+            write_dataset(ds, out)
+        raise
+    if out is not None:
+        write_dataset(ds, out)
+    return ds
+
+
+__all__ = ["ResumeError", "check_out", "run_chunks", "start"]
