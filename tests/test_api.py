@@ -134,4 +134,4 @@ def test_python_examples_of_the_docs_run_on_the_public_names_only(doc: str, tmp_
         assert not re.search(r"from spherikin[.\w]* import|import spherikin\.", code), code
         used = set(re.findall(r"\bspherikin\.(\w+)", code))
         assert used <= set(spherikin.__all__), used - set(spherikin.__all__)
-        exec(compile(code, doc, "exec"), {})
+        exec(compile(code, doc, "exec"), {})  # noqa: S102 - the docs' own examples

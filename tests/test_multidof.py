@@ -16,8 +16,8 @@ from scipy.optimize import brentq
 
 from randmech import null_space_type
 from spherikin import geometry
-from spherikin.cli import main
 from spherikin.analysis import analyze_multi_dof
+from spherikin.cli import main
 from spherikin.kinematics.velocity import loop_equations, relative_velocity_map, selector
 from spherikin.model import Mechanism
 from spherikin.spec import mechanism_as_dict, mechanism_from_dict
