@@ -27,3 +27,7 @@ SHELL_ATOL = 1e-12
 #: value of [C; e_in] (or of [C; E]) is at or below this: near a jump of the instantaneous
 #: dof, where the reference's rank decisions matter.
 CERTIFY = 1e-6
+#: Located singular poses: Brent's absolute tolerance on the input angle (radians).
+LOCATE_XTOL = 1e-14
+#: The conditions listed at a located singular pose are those whose measure is below this.
+CONDITION_TOL = 1e-6

@@ -217,7 +217,7 @@ def output_map(mech: Mechanism, axes: FloatArray) -> FloatArray:
     return out
 
 
-def _det(a: FloatArray) -> FloatArray:
+def stack_det(a: FloatArray) -> FloatArray:
     """Determinants of a stack of square matrices (empty: 1)."""
     if a.shape[-1] == 0:
         return np.ones(a.shape[:-2])
@@ -258,7 +258,7 @@ def submotions(mech: Mechanism, axes: FloatArray) -> FloatArray:
         a = np.concatenate([c, np.broadcast_to(selector(mech, others), (*batch, len(others), n_j))], axis=-2)
         # x = det([A; q]) q with q the unit null vector of A (adjugate column)
         q = padded_svd(a)[1][..., :, n_j - 1]
-        d = _det(np.concatenate([a, q[..., None, :]], axis=-2))
+        d = stack_det(np.concatenate([a, q[..., None, :]], axis=-2))
         cols.append(d[..., None] * q)
     return np.stack(cols, axis=-1)
 
@@ -286,4 +286,4 @@ def type_ii_measure(mech: Mechanism, axes: FloatArray) -> FloatArray:
         return np.full(axes.shape[:-2], np.nan)
     c = loop_equations(mech, axes)
     e = np.broadcast_to(selector(mech, mech.inputs), (*c.shape[:-2], len(mech.inputs), c.shape[-1]))
-    return _det(np.concatenate([c, e], axis=-2))
+    return stack_det(np.concatenate([c, e], axis=-2))

@@ -22,16 +22,11 @@ from ..kinematics.singularity import TYPE_NAMES
 from ..kinematics.velocity import is_square, output_velocities, type_ii_measure
 from ..model import Mechanism
 from ..position import solve_pose
-from ..tolerances import TOL
+from ..tolerances import CONDITION_TOL, LOCATE_XTOL, TOL
 from .measures import type_i_crossing
 from .poser import Poser
 
 FloatArray = NDArray[np.float64]
-
-#: Located singular poses: Brent's absolute tolerance on the input angle (radians).
-LOCATE_XTOL = 1e-14
-#: Conditions listed at a located pose: those whose measure is below this.
-CONDITION_TOL = 1e-6
 
 
 @dataclass(frozen=True)

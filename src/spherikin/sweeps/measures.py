@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ..kinematics.velocity import _det, output_velocities, type_ii_measure
+from ..kinematics.velocity import output_velocities, stack_det, type_ii_measure
 from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
@@ -54,7 +54,7 @@ def type_i_crossing(w_p: FloatArray, w_q: FloatArray) -> FloatArray:
                 + (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) * (c[..., 0] * d[..., 1] - c[..., 1] * d[..., 0]))
     if n == 3:
         return np.linalg.det(w_p) * np.linalg.det(w_q)
-    return _det(np.einsum("...ak,...al->...kl", w_p, w_q))
+    return stack_det(np.einsum("...ak,...al->...kl", w_p, w_q))
 
 
 def signed_measures(mech: Mechanism, axes: FloatArray, reference: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
