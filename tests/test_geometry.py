@@ -607,3 +607,96 @@ def test_skew_is_the_cross_product_matrix() -> None:
     np.testing.assert_array_equal(s, -np.swapaxes(s, -1, -2))
     with pytest.raises(GeometryError, match=r"shape \(\.\.\., 3\), got \(4,\)"):
         geometry.skew([1.0, 2.0, 3.0, 4.0])
+
+
+def test_rodrigues_is_rotation_matrix_for_unit_axes() -> None:
+    rng = np.random.default_rng(RNG_SEED)
+    axes = random_unit_vectors(rng, 5)
+    angles = rng.uniform(-7.0, 7.0, size=(4, 5))
+    terms = geometry.rodrigues_terms(axes)
+    r = geometry.rodrigues(terms, angles)
+    assert r.shape == (4, 5, 3, 3)
+    np.testing.assert_allclose(r, geometry.rotation_matrix(axes, angles), atol=1e-15)
+    np.testing.assert_allclose(r, Rotation.from_rotvec((angles[..., None] * axes).reshape(-1, 3)).as_matrix()
+                               .reshape(4, 5, 3, 3), atol=1e-14)
+
+
+def test_cross_equals_numpy_cross_and_broadcasts() -> None:
+    rng = np.random.default_rng(RNG_SEED)
+    a, b = rng.normal(size=(4, 1, 3)), rng.normal(size=(1, 6, 3))
+    np.testing.assert_array_equal(geometry.cross(a, b), np.cross(a, b))
+
+
+def test_orthonormal_pair_and_frame() -> None:
+    rng = np.random.default_rng(RNG_SEED)
+    a = np.concatenate([random_unit_vectors(rng, 20), np.eye(3), -np.eye(3)])
+    pair = geometry.orthonormal_pair(a)
+    assert pair.shape == (26, 3, 2)
+    basis = np.concatenate([a[..., None], pair], axis=-1)  # (a, e1, e2): orthonormal, right-handed
+    np.testing.assert_allclose(np.swapaxes(basis, -1, -2) @ basis, np.broadcast_to(np.eye(3), basis.shape),
+                               atol=1e-15)
+    np.testing.assert_allclose(np.linalg.det(basis), 1.0, atol=1e-14)
+    m = random_unit_vectors(rng, 26)
+    frame = geometry.orthonormal_frame(a, m)
+    np.testing.assert_allclose(np.swapaxes(frame, -1, -2) @ frame, np.broadcast_to(np.eye(3), frame.shape),
+                               atol=1e-14)
+    np.testing.assert_array_equal(frame[..., 0], a)
+    assert np.all(np.einsum("...i,...i->...", frame[..., 1], m) > 0)  # m lies in the (e1, e2) half-plane
+    np.testing.assert_allclose(np.einsum("...i,...i->...", frame[..., 2], m), 0.0, atol=1e-15)
+    assert np.isnan(geometry.orthonormal_frame(np.eye(3)[0], np.eye(3)[0])[..., 1:]).all()
+
+
+@given(unit_vectors(), unit_vectors(), st.floats(0.01, 3.13), st.floats(-7.0, 7.0))
+def test_swing_is_at_the_arc_and_the_angle(centre: np.ndarray, towards: np.ndarray, arc: float, angle: float) -> None:
+    if np.linalg.norm(np.cross(centre, towards)) < 1e-3:
+        return
+    p = geometry.swing(centre, towards, arc, angle)
+    assert abs(np.linalg.norm(p) - 1.0) < 1e-15
+    assert abs(float(geometry.arc_length(centre, p)) - arc) < 1e-12
+    # the angle at the centre from the great circle towards `towards` to the one towards p, right-handed
+    t1 = towards - (towards @ centre) * centre
+    t2 = p - (p @ centre) * centre
+    measured = np.arctan2(np.cross(t1, t2) @ centre, t1 @ t2)
+    assert abs((measured - angle + np.pi) % (2 * np.pi) - np.pi) < 1e-10
+
+
+@given(unit_vectors(), unit_vectors(), st.floats(0.05, 3.09), st.floats(0.05, 3.09), st.sampled_from([1.0, -1.0]))
+def test_circle_intersection_meets_both_cones(p: np.ndarray, q: np.ndarray, arc_p: float, arc_q: float,
+                                              sign: float) -> None:
+    span = float(geometry.arc_length(p, q))
+    if span < 1e-2 or span > np.pi - 1e-2:
+        return
+    m, disc = geometry.circle_intersection(p, q, np.cos(arc_p), np.cos(arc_q), sign)
+    meets = abs(arc_p - arc_q) <= span <= min(arc_p + arc_q, 2 * np.pi - arc_p - arc_q)
+    margin = min(span - abs(arc_p - arc_q), min(arc_p + arc_q, 2 * np.pi - arc_p - arc_q) - span)
+    if abs(margin) < 1e-6:
+        return
+    assert (disc > 0) == meets
+    if not meets:
+        assert np.isnan(m).all()
+        return
+    assert abs(np.linalg.norm(m) - 1.0) < 1e-14
+    assert abs(m @ p - np.cos(arc_p)) < 1e-9 and abs(m @ q - np.cos(arc_q)) < 1e-9
+    assert np.sign(np.linalg.det(np.stack([p, q, m]))) == sign
+
+
+def test_circle_intersection_touching_parallel_and_batched() -> None:
+    x, y = np.eye(3)[0], np.eye(3)[1]
+    m, disc = geometry.circle_intersection(x, y, np.cos(np.pi / 4), np.cos(np.pi / 4), 1.0)  # touching at (x+y)/sqrt2
+    np.testing.assert_allclose(m, (x + y) / np.sqrt(2), atol=1e-8)
+    assert abs(float(disc)) < 1e-15
+    m, disc = geometry.circle_intersection(x, x, 0.5, 0.5, 1.0)
+    assert np.isnan(m).all() and np.isnan(disc)
+    rng = np.random.default_rng(RNG_SEED)
+    p, q = random_unit_vectors(rng, 8), random_unit_vectors(rng, 8)
+    cp, cq, sign = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 8), rng.choice([1.0, -1.0], 8)
+    m, disc = geometry.circle_intersection(p, q, cp, cq, sign)
+    for k in range(8):
+        mk, dk = geometry.circle_intersection(p[k], q[k], cp[k], cq[k], sign[k])
+        np.testing.assert_array_equal(m[k], mk)
+        np.testing.assert_array_equal(disc[k], dk)
+    # a discriminant just below zero counts as touching down to -atol
+    _, d = geometry.circle_intersection(x, y, 0.7072, 0.7072, 1.0)
+    assert -1e-3 < float(d) < 0
+    assert not np.isnan(geometry.circle_intersection(x, y, 0.7072, 0.7072, 1.0, atol=1e-3)[0]).any()
+    assert np.isnan(geometry.circle_intersection(x, y, 0.7072, 0.7072, 1.0)[0]).all()

@@ -237,3 +237,29 @@ def test_three_rrr_leg_that_cannot_close(tmp_path, capsys):
                  "--out", str(tmp_path / "x.yaml")])
     assert code == 2
     assert "cannot close" in " ".join(capsys.readouterr().err.split())
+
+
+@pytest.mark.parametrize(
+    ("call", "argument", "shown"),
+    [
+        (lambda: families.four_bar(1.0, 0.0, 1.0, 1.0, 0.0), "crank",
+         "--crank: expected an arc strictly between 0 and 180 degrees, got 0"),
+        (lambda: families.slider_crank(1.0, 0.3, 1.0, 0.0, rocker=math.pi), "rocker",
+         "--rocker: expected an arc strictly between 0 and 180 degrees, got 180"),
+        (lambda: families.four_bar(1.0, 0.3, 1.0, 1.0, math.inf), "input_angle",
+         "--input-angle: expected a finite angle, got inf"),
+        (lambda: families.five_r(1.0, 0.5, 1.0, 1.0, 0.5, 0.1, math.nan), "input_angle2",
+         "--input-angle2: expected a finite angle, got nan"),
+        (lambda: families.three_rrr(0.5, 0.5, 0.0, 0.5), "base_cone",
+         "--base-cone: expected an arc strictly between 0 and 180 degrees, got 0"),
+        (lambda: families.four_bar(1.0, 0.3, 1.0, 1.0, 0.0, branch=2), "branch", "--branch: expected +1 or -1, got 2"),
+    ],
+)
+def test_family_errors_name_the_argument_not_the_flag(call, argument, shown) -> None:
+    from spherikin.cli._app import flag_message
+
+    with pytest.raises(InputError) as info:
+        call()
+    assert info.value.argument == argument
+    assert "--" not in info.value.reason
+    assert flag_message(info.value) == shown

@@ -2,8 +2,10 @@
 
 Independent truths used here:
 
-- the pose constructions of :mod:`spherikin.families` (their own circle intersections),
-  which give both assembly modes of the four-bar, slider-crank and 5R at any input;
+- the pose constructions of :mod:`spherikin.families`, which give both assembly modes of
+  the four-bar, slider-crank and 5R at any input (they share the circle intersection of
+  :mod:`spherikin.geometry`, checked there against its defining equations, but not the
+  dyad decomposition, the link frames or the input rotations of the closed form);
 - the closed-form dead centres of a spherical four-bar (two links in line: the arc
   between their outer joints is the sum or difference of their arcs), solved here;
 - the velocity analysis of :mod:`spherikin.kinematics.velocity` against finite differences;
@@ -301,6 +303,49 @@ def test_unreachable_input_error_names_input_value_and_dead_centre() -> None:
     assert "reached from the file's pose" in str(err)
 
 
+def test_unreachable_input_error_keeps_structured_fields_and_pickles() -> None:
+    import pickle
+
+    mech = four_bar(input_joint="D")
+    with pytest.raises(UnreachableInputError) as info:
+        solve_inputs(mech, {"D": deg(120)})
+    err = info.value
+    assert err.values == {"D": pytest.approx(deg(120))}
+    assert err.cause.startswith("beyond the dead centre at ") and err.reason.endswith(err.cause)
+    assert "120" not in err.cause and "--" not in err.reason
+    again = pickle.loads(pickle.dumps(err))
+    assert isinstance(again, UnreachableInputError)
+    assert (again.input, again.value, again.reason, again.cause) == (err.input, err.value, err.reason, err.cause)
+
+
+def test_path_failures_group_by_cause_without_their_own_values() -> None:
+    mech = four_bar(input_joint="D")
+    up, down = rocker_dead_centres(mech)
+    path = np.concatenate([np.linspace(0.0, up + deg(10), 12), np.linspace(0.0, down - deg(10), 12)])
+    result = trace_path(mech, {"D": path})
+    assert len(result.causes) == len(result) == len(result.reasons)
+    for reached, reason, cause in zip(result.reached, result.reasons, result.causes):
+        assert (cause is None) == bool(reached) == (reason == "")
+        if cause is not None:
+            assert reason.endswith(cause) and reason.startswith("input D = ")
+            assert cause.startswith("beyond the dead centre at ")
+    failed = {c for c in result.causes if c is not None}
+    assert len(failed) == 2  # one cause per dead centre, whatever the step's own value
+    assert len(result.dead_centres) == 2
+    for dc in result.dead_centres:
+        assert sum(f"at {math.degrees(dc.values['D']):.9g} deg" in c for c in failed) == 1
+
+
+def test_position_errors_name_arguments_not_flags() -> None:
+    mech = four_bar()
+    for call in (lambda: solve_pose(mech, {"Z": 0.1}), lambda: trace_path(mech, {"A": [[0.0, 1.0]]}),
+                 lambda: solve_pose(mech, {"A": math.nan}), lambda: find_assembly_modes(mech, {}, method="x"),
+                 lambda: solve_inputs_batch(mech, {"A": "x"})):
+        with pytest.raises(InputError) as info:
+            call()
+        assert "--" not in str(info.value) and info.value.argument in ("values", "path", "method")
+
+
 def test_symmetric_5r_stops_at_the_branch_point_where_b1_meets_b2() -> None:
     """Equal arcs: driven symmetrically, B1 and B2 meet on the symmetry plane; there the
     dyad's circles coincide (a circle of poses), branches cross, and the path stops."""
@@ -531,8 +576,15 @@ def test_no_motion_returns_the_file_pose_and_modes_include_it() -> None:
 
 def test_docstring_examples_run() -> None:
     import doctest
+    import importlib
+    import pkgutil
 
-    import spherikin.position.core
+    import spherikin.position
 
-    result = doctest.testmod(spherikin.position.core, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 10 and result.failed == 0
+    attempted = failed = 0
+    for module in [spherikin.position, *(importlib.import_module(f"spherikin.position.{m.name}")
+                                         for m in pkgutil.iter_modules(spherikin.position.__path__))]:
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        attempted += result.attempted
+        failed += result.failed
+    assert attempted > 10 and failed == 0

@@ -1,7 +1,7 @@
 """Mechanism families: files from the dimensions designers use (arc lengths, cone angles).
 
 Each function returns the file form (``spherikin: 1`` dict) of a mechanism of the family
-at the requested pose; :meth:`spherikin.model.Mechanism.from_dict` validates it. Angles
+at the requested pose; :func:`spherikin.spec.mechanism_from_dict` validates it. Angles
 are radians here (the command line ``spherikin new`` takes degrees).
 
 The mechanisms are placed around C = (1, 0, 0), the point of tangency of the reference
@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .geometry import arc_length, circle_intersection, swing, triple_product
 
 FAMILIES = ("four-bar", "slider-crank", "5r", "3-rrr")
 
@@ -45,66 +46,42 @@ def _deg(x: float) -> str:
 def _check_arc(name: str, value: float, upper: float = math.pi) -> None:
     if not math.isfinite(value) or not (ARC_MARGIN < value < upper - ARC_MARGIN):
         raise InputError(
-            f"--{name}: expected an arc strictly between 0 and {math.degrees(upper):g} degrees, "
-            f"got {math.degrees(value) if math.isfinite(value) else value:g}"
+            f"expected an arc strictly between 0 and {math.degrees(upper):g} degrees, "
+            f"got {math.degrees(value) if math.isfinite(value) else value:g}", name
         )
 
 
 def _check_angle(name: str, value: float) -> None:
     if not math.isfinite(value):
-        raise InputError(f"--{name}: expected a finite angle, got {value}")
+        raise InputError(f"expected a finite angle, got {value}", name)
 
 
 def _check_branch(branch: int) -> None:
     if branch not in (1, -1):
-        raise InputError(f"--branch: expected +1 or -1, got {branch}")
+        raise InputError(f"expected +1 or -1, got {branch}", "branch")
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def _swing(centre: np.ndarray, towards: np.ndarray, arc: float, angle: float) -> np.ndarray:
-    """The point at `arc` from `centre`, `angle` right-handed about `centre` from `towards`.
-
-    Returns
-    -------
-    ndarray, shape (3,)
-    """
-    t = _unit(towards - np.dot(towards, centre) * centre)
-    return _unit(math.cos(arc) * centre + math.sin(arc) * (math.cos(angle) * t + math.sin(angle) * np.cross(centre, t)))
-
-
 def _meet(p: np.ndarray, arc_p: float, q: np.ndarray, arc_q: float, branch: int) -> np.ndarray | None:
-    """A unit point at `arc_p` from p and `arc_q` from q; None where the circles do not meet.
-
-    ``branch`` +1 takes the solution on the side of p x q, -1 the other.
+    """A unit point at `arc_p` from p and `arc_q` from q, on the side `branch` (+1 / -1) of
+    p x q (:func:`spherikin.geometry.circle_intersection`); None where the circles do not meet.
 
     Returns
     -------
     ndarray, shape (3,), or None
     """
-    g = float(np.dot(p, q))
-    cross = np.cross(p, q)
-    s2 = float(np.dot(cross, cross))
-    if s2 < 1e-20:
-        return None
-    cp, cq = math.cos(arc_p), math.cos(arc_q)
-    a = (cp - g * cq) / s2
-    b = (cq - g * cp) / s2
-    base = a * p + b * q
-    rest = 1.0 - float(np.dot(base, base))
-    if rest < -1e-14:
-        return None
-    c = math.sqrt(max(rest, 0.0) / s2)
-    return _unit(base + branch * c * cross)
+    m, _ = circle_intersection(p, q, math.cos(arc_p), math.cos(arc_q), float(branch), atol=1e-14)
+    return None if np.isnan(m[0]) else m
 
 
 def _meet_open(p: np.ndarray, arc_p: float, q: np.ndarray, arc_q: float, far_from: np.ndarray,
                branch: int) -> np.ndarray | None:
     """Like :func:`_meet`; branch +1 takes the solution on the other side of the great
     circle p-q from `far_from` (the open, convex assembly), -1 the same side (crossed)."""
-    side = float(np.dot(np.cross(p, q), far_from))
+    side = float(triple_product(p, q, far_from))
     return _meet(p, arc_p, q, arc_q, branch * (-1 if side > 0 else 1))
 
 
@@ -131,15 +108,15 @@ def _four_bar_points(ground: float, crank: float, coupler: float, rocker: float,
                      branch: int, kind: str, names: tuple[str, str]) -> tuple[np.ndarray, ...]:
     for label, value in (("ground", ground), ("crank", crank), ("coupler", coupler)):
         _check_arc(label, value)
-    _check_arc(names[1], rocker)
-    _check_angle("input-angle", input_angle)
+    _check_arc("rocker", rocker)
+    _check_angle("input_angle", input_angle)
     _check_branch(branch)
     a = np.array([math.cos(ground / 2), -math.sin(ground / 2), 0.0])
     d = np.array([math.cos(ground / 2), math.sin(ground / 2), 0.0])
-    b = _swing(a, d, crank, input_angle)
+    b = swing(a, d, crank, input_angle)
     c = _meet_open(b, coupler, d, rocker, a, branch)
     if c is None:
-        span = float(np.arctan2(np.linalg.norm(np.cross(b, d)), np.dot(b, d)))
+        span = float(arc_length(b, d))
         dims = (f"ground {_deg(ground)}, crank {_deg(crank)}, coupler {_deg(coupler)} and "
                 f"{names[1]} {_deg(rocker)} degrees")
         raise _closure_error(kind, dims, f"input angle {_deg(input_angle)} degrees", span, coupler, rocker,
@@ -290,16 +267,16 @@ def five_r(ground: float, proximal1: float, distal1: float, distal2: float, prox
     for label, value in (("ground", ground), ("proximal1", proximal1), ("distal1", distal1),
                          ("distal2", distal2), ("proximal2", proximal2)):
         _check_arc(label, value)
-    _check_angle("input-angle1", input_angle1)
-    _check_angle("input-angle2", input_angle2)
+    _check_angle("input_angle1", input_angle1)
+    _check_angle("input_angle2", input_angle2)
     _check_branch(branch)
     a1 = np.array([math.cos(ground / 2), -math.sin(ground / 2), 0.0])
     a2 = np.array([math.cos(ground / 2), math.sin(ground / 2), 0.0])
-    b1 = _swing(a1, a2, proximal1, input_angle1)
-    b2 = _swing(a2, a1, proximal2, -input_angle2)
+    b1 = swing(a1, a2, proximal1, input_angle1)
+    b2 = swing(a2, a1, proximal2, -input_angle2)
     c = _meet_open(b1, distal1, b2, distal2, a1 + a2, branch)
     if c is None:
-        span = float(np.arctan2(np.linalg.norm(np.cross(b1, b2)), np.dot(b1, b2)))
+        span = float(arc_length(b1, b2))
         dims = (f"ground {_deg(ground)}, proximal arcs {_deg(proximal1)} and {_deg(proximal2)}, "
                 f"distal arcs {_deg(distal1)} and {_deg(distal2)} degrees")
         raise _closure_error("5R", dims, f"input angles {_deg(input_angle1)} and {_deg(input_angle2)} degrees",
@@ -362,10 +339,10 @@ def three_rrr(proximal: float, distal: float, base_cone: float, platform_cone: f
     InputError
         For arcs out of range or a leg that cannot close.
     """
-    for label, value in (("proximal", proximal), ("distal", distal), ("base-cone", base_cone),
-                         ("platform-cone", platform_cone)):
+    for label, value in (("proximal", proximal), ("distal", distal), ("base_cone", base_cone),
+                         ("platform_cone", platform_cone)):
         _check_arc(label, value)
-    _check_angle("platform-twist", platform_twist)
+    _check_angle("platform_twist", platform_twist)
     _check_branch(branch)
     etas = [math.pi / 2 + 2 * math.pi * k / 3 for k in range(3)]
 
@@ -378,7 +355,7 @@ def three_rrr(proximal: float, distal: float, base_cone: float, platform_cone: f
     for k in range(3):
         b = _meet(base[k], proximal, plat[k], distal, branch)
         if b is None:
-            span = float(np.arctan2(np.linalg.norm(np.cross(base[k], plat[k])), np.dot(base[k], plat[k])))
+            span = float(arc_length(base[k], plat[k]))
             raise InputError(
                 f"leg {k + 1} of a 3-RRR with proximal {_deg(proximal)}, distal {_deg(distal)}, base cone "
                 f"{_deg(base_cone)}, platform cone {_deg(platform_cone)} and twist {_deg(platform_twist)} degrees "

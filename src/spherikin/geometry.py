@@ -378,12 +378,51 @@ def rotation_matrix(axis: ArrayLike, angle: ArrayLike) -> FloatArray:
     >>> rotation_matrix([0.0, 0.0, 1.0], np.pi / 2) @ [1.0, 0.0, 0.0]
     array([6.123234e-17, 1.000000e+00, 0.000000e+00])
     """
-    k = normalize(_as_vectors(axis, "axis"))
+    return rodrigues(rodrigues_terms(normalize(_as_vectors(axis, "axis"))), angle)
+
+
+def rodrigues_terms(axis: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The angle-free terms of Rodrigues' formula for unit axes: ``skew(k)`` and ``k k^T``.
+
+    Computed once per axis, they make :func:`rodrigues` cheap in a loop over angles.
+
+    Parameters
+    ----------
+    axis : ndarray, shape (..., 3)
+        Unit axes (not checked).
+
+    Returns
+    -------
+    kx, outer : ndarray, shape (..., 3, 3)
+    """
+    k = np.asarray(axis, dtype=float)
+    return skew(k), k[..., :, None] * k[..., None, :]
+
+
+def rodrigues(terms: tuple[FloatArray, FloatArray], angle: ArrayLike) -> FloatArray:
+    """``cos(t) I + sin(t) [k]x + (1 - cos(t)) k k^T``: the rotation by t about unit k.
+
+    The one implementation of the formula (:func:`rotation_matrix` checks and
+    normalises its axis, then calls this).
+
+    Parameters
+    ----------
+    terms : (ndarray, ndarray), each shape (..., 3, 3)
+        From :func:`rodrigues_terms`.
+    angle : array_like, shape (...)
+        Radians, right-handed; broadcasts with the terms' leading axes.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     angle = np.asarray(angle, dtype=float)
     c, s = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
-    kx = skew(k)
-    outer = k[..., :, None] * k[..., None, :]
-    return c * np.eye(3) + s * kx + (1.0 - c) * outer
+    return c * _EYE + s * terms[0] + (1.0 - c) * terms[1]
+
+
+_EYE = np.eye(3)
+_EYE.flags.writeable = False
 
 
 def skew(v: ArrayLike) -> FloatArray:
@@ -403,6 +442,123 @@ def skew(v: ArrayLike) -> FloatArray:
         ],
         axis=-2,
     )
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product over the last axis, broadcasting; unchecked and faster than ``np.cross``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def orthonormal_pair(a: FloatArray) -> FloatArray:
+    """Two unit vectors orthogonal to the unit vector a and to each other: a basis of its
+    normal plane, as columns.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 2)
+        ``e1 = a x h / |a x h|`` (h the coordinate axis least along a), ``e2 = a x e1``.
+    """
+    a = np.asarray(a, dtype=float)
+    e1 = cross(a, _EYE[np.argmin(np.abs(a), axis=-1)])
+    e1 = e1 / np.linalg.norm(e1, axis=-1, keepdims=True)
+    return np.stack([e1, cross(a, e1)], axis=-1)
+
+
+def orthonormal_frame(p: FloatArray, m: FloatArray) -> FloatArray:
+    """The right-handed frame of two unit vectors: p, the unit part of m orthogonal to p, and
+    their cross product, as columns.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        The second and third columns NaN where m is parallel to p.
+    """
+    e2 = m - np.sum(m * p, axis=-1, keepdims=True) * p
+    with np.errstate(invalid="ignore", divide="ignore"):
+        e2 = e2 / np.linalg.norm(e2, axis=-1, keepdims=True)
+    return np.stack([p, e2, cross(p, e2)], axis=-1)
+
+
+def swing(centre: ArrayLike, towards: ArrayLike, arc: ArrayLike, angle: ArrayLike) -> FloatArray:
+    """The point at `arc` from `centre`, turned by `angle` right-handed about `centre` from
+    the great circle through `centre` and `towards`.
+
+    Parameters
+    ----------
+    centre, towards : array_like, shape (..., 3)
+        Unit vectors, not parallel.
+    arc, angle : array_like, shape (...)
+        Radians.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        A unit vector.
+
+    Examples
+    --------
+    >>> swing([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], np.pi / 2, np.pi / 2).round(12)
+    array([0., 0., 1.])
+    """
+    frame = orthonormal_frame(np.asarray(centre, dtype=float), np.asarray(towards, dtype=float))
+    arc, angle = np.asarray(arc, dtype=float)[..., None], np.asarray(angle, dtype=float)[..., None]
+    out = np.cos(arc) * frame[..., 0] + np.sin(arc) * (np.cos(angle) * frame[..., 1] + np.sin(angle) * frame[..., 2])
+    return np.asarray(out / np.linalg.norm(out, axis=-1, keepdims=True), dtype=float)
+
+
+def circle_intersection(
+    p: ArrayLike, q: ArrayLike, cos_p: ArrayLike, cos_q: ArrayLike, sign: ArrayLike, *, atol: float = 1e-12
+) -> tuple[FloatArray, FloatArray]:
+    """The unit vector m with m . p = cos_p and m . q = cos_q on the side `sign` of p x q.
+
+    The small circles (cones) of angular radii arccos(cos_p) about p and arccos(cos_q)
+    about q meet in 0, 1 or 2 points, m = a p + b q + c (p x q) with
+    c = sign * sqrt(D / (1 - g^2)), g = p . q.
+
+    Parameters
+    ----------
+    p, q : array_like, shape (..., 3)
+        Unit vectors.
+    cos_p, cos_q : array_like, shape (...)
+    sign : array_like, shape (...)
+        +1 or -1: the sign of det[p, q, m].
+    atol : float
+        Discriminants down to ``-atol`` count as touching circles.
+
+    Returns
+    -------
+    m : ndarray, shape (..., 3)
+        NaN where the circles do not meet (D < -atol) or p and q are parallel.
+    discriminant : ndarray, shape (...)
+        D = 1 - a^2 - b^2 - 2 a b g: positive where the circles cross, 0 where they touch
+        (the fold of a dyad: an input dead centre); NaN where p and q are parallel.
+
+    Examples
+    --------
+    >>> m, d = circle_intersection([1, 0, 0], [0, 1, 0], 0.0, 0.0, 1.0)
+    >>> m
+    array([0., 0., 1.])
+    """
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    cp, cq = np.asarray(cos_p, dtype=float), np.asarray(cos_q, dtype=float)
+    g = np.sum(p * q, axis=-1)
+    den = 1.0 - g * g
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = (cp - cq * g) / den
+        b = (cq - cp * g) / den
+        disc = 1.0 - a * a - b * b - 2.0 * a * b * g
+        c = np.asarray(sign, dtype=float) * np.sqrt(np.clip(disc, 0.0, None) / den)
+        m = a[..., None] * p + b[..., None] * q + c[..., None] * cross(p, q)
+        m = m / np.linalg.norm(m, axis=-1, keepdims=True)
+    bad = ~(disc >= -atol) | ~(den > 1e-14)
+    return np.where(bad[..., None], np.nan, m), np.where(den > 1e-14, disc, np.nan)
 
 
 def fit_rotation(before: ArrayLike, after: ArrayLike) -> FloatArray:
