@@ -1,4 +1,4 @@
-"""`spherikin analyze`, `list` and `show`: the JSON of DESIGN.md, the tables, bad `--input`.
+"""`spherikin analyze`, `list` and `show`: the JSON of docs/json.md, the tables, bad `--input`.
 
 Pole points printed by the CLI are checked against the independent velocity analysis of
 :func:`randmech.reference_velocities`, not against the library's own pole code.
@@ -44,7 +44,7 @@ def _analyze_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict[str, A
 
 
 def _check_json(data: dict[str, Any], mech: Mechanism) -> None:
-    """DESIGN.md's fields, checked against the file and an independent velocity analysis."""
+    """The fields of docs/json.md, checked against the file and an independent velocity analysis."""
     assert {"name", "dof", "instantaneous_dof", "pose", "poles"} <= set(data)
     assert data["name"] == mech.name
     ref = reference_velocities(mech)

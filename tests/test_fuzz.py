@@ -9,7 +9,7 @@ options x values) to ``spherikin.cli.main``. Only clean outcomes are allowed:
   raises a :class:`SpherikinError` subclass with a one-line message;
 - the command line exits with status 0, 2 or 3, never with a traceback; a failure
   says one ``error:`` line; a ``--json`` success prints exactly one JSON object that
-  parses strictly (no NaN, no Infinity) and has the fields of DESIGN.md.
+  parses strictly (no NaN, no Infinity) and has the fields of docs/json.md.
 
 About 2,700 examples in all, within a minute.
 """

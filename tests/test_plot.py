@@ -109,7 +109,7 @@ def test_circle_points_radius():
 @pytest.mark.parametrize("name", builtin_names())
 def test_scene_matches_the_mechanism(name):
     mech = load_mechanism(name)
-    analysis = analyze_pose(mech).as_dict()
+    analysis = analyze_pose(mech)
     scene = build_scene(mech, analysis=analysis)
     # revolute joints are drawn at their axes; every link through its joints' points
     for joint, mark in zip(mech.joints, scene.joints):
@@ -120,7 +120,7 @@ def test_scene_matches_the_mechanism(name):
     for link in scene.links:
         assert link.name == mech.links[link.number]
     # pole labels carry the link numbers of the file, the later link first
-    for pole, data in zip(scene.poles, analysis["poles"]):
+    for pole, data in zip(scene.poles, analysis.as_dict()["poles"]):
         a, b = (mech.link_index[n] for n in data["links"])
         assert pole.label in (f"P{a}{b}", f"P{a},{b}") and a > b
     # every determined triple of poles lies on one of the Kennedy circles drawn

@@ -403,3 +403,20 @@ def test_single_loop_builtins_type_iii_all_joints_on_one_circle(name):
     res = analyze_single_dof(mech, axes)
     assert res.singularity.type == "III" == truth_type(mech, axes, mech.inputs[0]) == res.singularity.paper_type
     assert res.poles["P_oi"] is None
+
+
+def test_note_of_the_discarded_common_factor_claims_no_singularity_only_where_there_is_none():
+    """With f = k and P_of = P_if (8a = 9a), the note names the discarded factor; it says
+    "no singularity" only where the rank truth finds none."""
+    from dataclasses import replace
+
+    from spherikin.analysis import _note_1dof
+
+    k = single_dof_kernel(_mech(*FOUR_BAR, ("3", "0")), random_axes(np.random.default_rng(2), 4), "J0")
+    assert k.same_reference
+    none = _note_1dof(k, ["8a"], "none", "none")
+    assert none is not None and "common factor" in none and "no singularity" in none
+    for kind in ("I", "II", "III"):
+        note = _note_1dof(k, ["8a"], kind, kind)
+        assert note is not None and "common factor" in note and "no singularity" not in note
+    assert _note_1dof(replace(k, same_reference=False), ["8a"], "III", "III") is None

@@ -261,7 +261,7 @@ def _note_1dof(k: SubArrays, conditions: list[str], truth: str, paper: str) -> s
     if truth == paper:
         if k.same_reference and ("8a" in conditions):
             return ("conditions 8a and 9a coincide here (f = k): P_of = P_if is the common factor that the "
-                    "paper discards; no singularity by the rank truth")
+                    "paper discards" + ("; no singularity by the rank truth" if truth == "none" else ""))
         return None
     parts = [f"the pole conditions give type {paper}, the rank truth of the loop equations gives {truth}"]
     if bool(k.undetermined):

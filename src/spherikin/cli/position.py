@@ -20,7 +20,7 @@ from rich.table import Table
 from ..analysis import PathAnalysis, analyze_path
 from ..errors import InputError
 from ..model import Mechanism
-from ..position import UnreachableInputError, find_assembly_modes, trace_path
+from ..position import find_assembly_modes, trace_path
 from ._app import (
     MECH_HELP,
     app,
@@ -234,15 +234,9 @@ def modes_command(
     values = parse_input_values(input, mechanism)
     result = find_assembly_modes(mechanism, values)
     degrees = {name: math.degrees(v) for name, v in result.values.items()}
-    if not len(result):
-        moving = [k for k, v in result.values.items() if v != 0.0] or list(result.values)
-        where = ", ".join(f"{k} = {degrees[k]:.9g} deg" for k in result.values)
-        raise UnreachableInputError(
-            moving[0], result.values[moving[0]],
-            f"{mechanism.name or 'the mechanism'} cannot be assembled at {where}: no assembly mode exists "
-            f"({result.method})",
-            result.values,
-        )
+    error = result.unreachable(mechanism.name)
+    if error is not None:
+        raise error
     names = [j.name for j in mechanism.joints]
     if json_out:
         print_json({

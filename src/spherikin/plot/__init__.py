@@ -55,18 +55,13 @@ def _scene(mech: Mechanism, axes: Any = None, inputs: dict[str, float] | None = 
     axes = None if axes is None else np.asarray(axes, dtype=float)
     if submechanism is None:
         return build_scene(mech, axes, inputs=inputs)
-    from ..analysis import analyze_pose
     from ..errors import InputError
 
     if submechanism not in mech.inputs or len(mech.inputs) < 2:
         raise InputError(f"expected an input of a mechanism with several inputs (inputs: {', '.join(mech.inputs)})",
                          "submechanism", value=submechanism)
-    whole = analyze_pose(mech, axes).as_dict()
-    sub = next(s for s in whole["submechanisms"] if s["input"] == submechanism)
-    analysis = {"poles": sub["poles"], "ratio": sub["ratio"],
-                "singularity": {k: sub[k] for k in ("type", "conditions", "measures", "paper_type", "note")}}
-    scene = build_scene(mech, axes, analysis, inputs=inputs)
-    locked = ", ".join(sub["locked"])
+    scene = build_scene(mech, axes, inputs=inputs, submechanism=submechanism)
+    locked = ", ".join(o for o in mech.inputs if o != submechanism)
     return replace(scene, title=f"{scene.title}: {submechanism} driven, {locked} locked")
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import analyze_pose
+from ..analysis import PoseAnalysis, analyze_pose
 from ..errors import SpherikinError
 from ..model import Mechanism
 from ..position import trace_path
@@ -32,14 +32,14 @@ class Frame:
         None where the mechanism does not assemble (or the path stopped before).
     note : str
         Why there is no pose, or an empty string.
-    analysis : dict or None
-        ``analyze_pose(...).as_dict()`` of the pose.
+    analysis : PoseAnalysis or None
+        ``analyze_pose`` of the pose.
     """
 
     turn: float
     scene: Scene | None
     note: str
-    analysis: dict[str, Any] | None
+    analysis: PoseAnalysis | None
 
 
 def _solve_along(mech: Mechanism, name: str, turns: np.ndarray) -> tuple[list[tuple[np.ndarray | None, str]], list[Any]]:
@@ -101,13 +101,13 @@ def compute_frames(mech: Mechanism, span: tuple[float, float] = (-math.pi, math.
             k = int(np.searchsorted(turns, t))
             turns = np.insert(turns, k, t)
             poses.insert(k, (np.asarray(dc.axes), ""))
-    base_view = build_scene(mech, analysis={"poles": []}).view
+    base_view = build_scene(mech, analysed=False).view
     frames = []
     for t, (axes, note) in zip(turns, poses):
         if axes is None:
             frames.append(Frame(float(t), None, note or "not assembled", None))
             continue
-        analysis = analyze_pose(mech, axes).as_dict()
+        analysis = analyze_pose(mech, axes)
         inputs = {n: 0.0 for n in mech.inputs}
         inputs[name] = math.degrees(float(t))
         scene = build_scene(mech, axes, analysis, inputs=inputs, view=base_view)

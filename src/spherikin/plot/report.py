@@ -244,11 +244,11 @@ def sweep_traces(frames: list[Frame], input_name: str) -> go.Figure:
                         subplot_titles=("output / input rate (ratio)", "singularity measures (0 where a condition holds)"))
     ratio = [f.scene.ratio if f.scene is not None and f.scene.ratio is not None else None for f in frames]
     fig.add_trace(go.Scatter(x=deg, y=ratio, mode="lines+markers", name="ratio", marker={"size": 4}), row=1, col=1)
-    names = sorted({k for f in frames if f.scene is not None for k in (f.scene.singularity.get("measures") or {})})
+    names = sorted({k for f in frames if f.scene is not None for k in f.scene.measures})
     for key in names:
         ys = []
         for f in frames:
-            v = (f.scene.singularity.get("measures") or {}).get(key) if f.scene is not None else None
+            v = f.scene.measures.get(key) if f.scene is not None else None
             ys.append(v if v is not None and np.isfinite(v) and v > 0 else None)
         fig.add_trace(go.Scatter(x=deg, y=ys, mode="lines", name=f"measure {key}"), row=2, col=1)
     for f, d in zip(frames, deg):

@@ -19,12 +19,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .. import geometry
+from ..analysis import PoseAnalysis, analyze_pose
+from ..kinematics.poles import Pole
+from ..kinematics.singularity import Singularity
 from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
@@ -152,9 +154,9 @@ class Scene:
     guides : tuple of Guide
     poles : tuple of PoleMark
     kennedy : tuple of KennedyCircle
-    singularity : dict
-        ``type`` ("none", "I", "II", "III" or "n/a" where not analysed), ``conditions``,
-        ``note``, as the analysis reports them.
+    singularity : Singularity or None
+        As the analysis reports it (type, conditions, measures, paper_type, note); None
+        where the pose was not analysed.
     ratio : float or None
     inputs : dict of str to float
         Input turns from the file's pose, degrees.
@@ -169,7 +171,7 @@ class Scene:
     guides: tuple[Guide, ...]
     poles: tuple[PoleMark, ...]
     kennedy: tuple[KennedyCircle, ...]
-    singularity: dict[str, Any]
+    singularity: Singularity | None
     ratio: float | None
     inputs: dict[str, float] = field(default_factory=dict)
     view: FloatArray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
@@ -177,7 +179,17 @@ class Scene:
     @property
     def type(self) -> str:
         """Singularity type: "none", "I", "II", "III", or "n/a" where not analysed."""
-        return str(self.singularity.get("type") or "n/a")
+        return "n/a" if self.singularity is None else self.singularity.type
+
+    @property
+    def conditions(self) -> list[str]:
+        """The paper's conditions that hold (empty where not analysed)."""
+        return [] if self.singularity is None else list(self.singularity.conditions)
+
+    @property
+    def measures(self) -> dict[str, float]:
+        """The condition measures (empty where not analysed)."""
+        return {} if self.singularity is None else dict(self.singularity.measures)
 
     def legend_lines(self) -> list[str]:
         """``0 ground``, ``1 crank``...: the paper's link numbers and the file's names."""
@@ -187,12 +199,12 @@ class Scene:
         """The line under the badge: conditions that hold, the ratio, and the paper's type
         where it differs (with the analysis's note)."""
         parts = []
-        conds = self.singularity.get("conditions") or []
+        conds = self.conditions
         if conds:
             parts.append("conditions " + ", ".join(str(c) for c in conds))
         if self.ratio is not None:
             parts.append(f"ratio {self.ratio:.4g}")
-        paper = self.singularity.get("paper_type")
+        paper = None if self.singularity is None else self.singularity.paper_type
         if paper and paper != self.type and self.type != "n/a":
             parts.append(f"paper's conditions: {paper}")
         return " · ".join(parts)
@@ -201,7 +213,7 @@ class Scene:
         """One line: singularity type, conditions and ratio."""
         kind = self.type
         text = "singularity: " + ("none" if kind == "none" else ("not analysed" if kind == "n/a" else f"type {kind}"))
-        conds = self.singularity.get("conditions") or []
+        conds = self.conditions
         if conds:
             text += " (" + ", ".join(str(c) for c in conds) + ")"
         if self.ratio is not None:
@@ -311,9 +323,12 @@ def pole_label(numbers: tuple[int, int]) -> str:
 def build_scene(
     mech: Mechanism,
     axes: FloatArray | None = None,
-    analysis: dict[str, Any] | None = None,
+    analysis: PoseAnalysis | None = None,
     inputs: dict[str, float] | None = None,
     view: FloatArray | None = None,
+    *,
+    analysed: bool = True,
+    submechanism: str | None = None,
 ) -> Scene:
     """The scene of a mechanism at a pose.
 
@@ -323,12 +338,17 @@ def build_scene(
         The mechanism as loaded (its own pose places the sliders' ``at`` points).
     axes : array_like, shape (J, 3), optional
         The pose to draw; the file's pose by default.
-    analysis : dict, optional
-        ``analyze_pose(...).as_dict()`` of that pose; computed when omitted.
+    analysis : PoseAnalysis, optional
+        ``analyze_pose(mech, axes)``; computed when omitted (unless `analysed` is False).
     inputs : dict of str to float, optional
         Input turns from the file's pose in degrees (shown in titles).
     view : array_like, shape (3,), optional
         Direction towards the viewer; by default the mean of the joints' points.
+    analysed : bool
+        False: draw the mechanism only (no poles, no singularity).
+    submechanism : str, optional
+        An input of an n-dof mechanism: show the poles, ratio and singularity of its
+        single-dof sub-mechanism (the other inputs locked).
 
     Returns
     -------
@@ -336,10 +356,16 @@ def build_scene(
     """
     base_axes = mech.axes
     axes = base_axes if axes is None else np.asarray(axes, dtype=float)
-    if analysis is None:
-        from ..analysis import analyze_pose
-
-        analysis = analyze_pose(mech, axes).as_dict()
+    if analysis is None and analysed:
+        analysis = analyze_pose(mech, axes)
+    pole_list: tuple[Pole, ...] = ()
+    singularity: Singularity | None = None
+    ratio: float | None = None
+    if analysis is not None:
+        pole_list, singularity, ratio = analysis.poles.poles, analysis.singularity, analysis.ratio
+        if submechanism is not None:
+            sub = next(s for s in analysis.submechanisms or () if s.sub.input == submechanism)
+            pole_list, singularity, ratio = sub.poles.poles, sub.sub.result.singularity, sub.sub.result.ratio
     index = mech.link_index
     members: list[list[int]] = [[] for _ in mech.links]
     for k, j in enumerate(mech.joints):
@@ -380,12 +406,11 @@ def build_scene(
         links.append(LinkPath(name, number, verts, len(idx) >= 3, number == frame))
 
     poles: list[PoleMark] = []
-    for p in analysis.get("poles", []):
-        a, b = p["links"]
+    for p in pole_list:
+        a, b = p.links
         numbers = (index[a], index[b])
-        point = None if p.get("point") is None else np.asarray(p["point"], dtype=float)
-        determined = bool(p.get("determined", point is not None)) and point is not None
-        poles.append(PoleMark(pole_label(numbers), (a, b), numbers, point, bool(p.get("primary")), determined))
+        point = None if p.point is None else np.asarray(p.point, dtype=float)
+        poles.append(PoleMark(pole_label(numbers), (a, b), numbers, point, p.primary, p.determined and point is not None))
 
     if view is None:
         pts = np.array([jm.point for jm in joints])
@@ -398,8 +423,6 @@ def build_scene(
     view = np.asarray(view, dtype=float)
     view = view / np.linalg.norm(view)
 
-    sing = analysis.get("singularity") or {}
-    ratio = analysis.get("ratio")
     return Scene(
         title=mech.name or "mechanism",
         link_names=mech.links,
@@ -408,7 +431,7 @@ def build_scene(
         guides=tuple(guides),
         poles=tuple(poles),
         kennedy=kennedy_circles(poles),
-        singularity=dict(sing),
+        singularity=singularity,
         ratio=None if ratio is None or not np.isfinite(ratio) else float(ratio),
         inputs=dict(inputs or {}),
         view=view,

@@ -205,6 +205,29 @@ class AssemblyModes:
     def __len__(self) -> int:
         return int(self.axes.shape[0])
 
+    def unreachable(self, name: str = "") -> UnreachableInputError | None:
+        """Where no mode exists, the error that says so; None where there are modes.
+
+        Parameters
+        ----------
+        name : str
+            The mechanism's name, for the message.
+
+        Returns
+        -------
+        UnreachableInputError or None
+            Naming the first input that moves from the file's pose (or the first input).
+        """
+        if len(self):
+            return None
+        moving = [k for k, v in self.values.items() if v != 0.0] or list(self.values)
+        where = ", ".join(f"{k} = {math.degrees(v):.9g} deg" for k, v in self.values.items())
+        return UnreachableInputError(
+            moving[0], self.values[moving[0]],
+            f"{name or 'the mechanism'} cannot be assembled at {where}: no assembly mode exists ({self.method})",
+            self.values,
+        )
+
 
 @dataclass(frozen=True)
 class ClosedFormModes:
