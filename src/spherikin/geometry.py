@@ -25,13 +25,13 @@ FloatArray = NDArray[np.float64]
 ATOL = 1e-12
 
 
-def _as_vectors(v: ArrayLike, name: str = "v") -> FloatArray:
+def _as_vectors(v: ArrayLike, name: str = "v", width: int = 3) -> FloatArray:
     try:
         arr = np.asarray(v, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise GeometryError(f"Expected {name} as an array of numbers of shape (..., 3), got {exc}") from None
-    if arr.ndim == 0 or arr.shape[-1] != 3:
-        raise GeometryError(f"Expected {name} of shape (..., 3), got {arr.shape}")
+        raise GeometryError(f"Expected {name} as an array of numbers of shape (..., {width}), got {exc}") from None
+    if arr.ndim == 0 or arr.shape[-1] != width:
+        raise GeometryError(f"Expected {name} of shape (..., {width}), got {arr.shape}")
     return arr
 
 
@@ -337,12 +337,7 @@ def from_reference_plane(yz: ArrayLike, at_infinity: ArrayLike = False) -> Float
     >>> from_reference_plane([-0.6, 0.8], at_infinity=True)  # the IGC point, as an axis
     array([ 0. ,  0.6, -0.8])
     """
-    try:
-        yz = np.asarray(yz, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise GeometryError(f"Expected yz as an array of numbers of shape (..., 2), got {exc}") from None
-    if yz.ndim == 0 or yz.shape[-1] != 2:
-        raise GeometryError(f"Expected yz of shape (..., 2), got {yz.shape}")
+    yz = _as_vectors(yz, "yz", 2)
     try:
         inf = np.broadcast_to(np.asarray(at_infinity, dtype=bool), yz.shape[:-1])
     except ValueError:
@@ -562,7 +557,8 @@ def circle_intersection(
 
 
 def fit_rotation(before: ArrayLike, after: ArrayLike) -> FloatArray:
-    """The rotation that best takes the unit vectors `before` onto `after` (Kabsch).
+    """The rotation that best takes the unit vectors `before` onto `after` (Kabsch, by
+    :meth:`scipy.spatial.transform.Rotation.align_vectors`).
 
     Parameters
     ----------
@@ -575,7 +571,12 @@ def fit_rotation(before: ArrayLike, after: ArrayLike) -> FloatArray:
         the vectors are all parallel the fit leaves a spin about them free, and the SVD's
         choice is returned.
     """
+    import warnings
+
+    from scipy.spatial.transform import Rotation
+
     a, b = _as_vectors(before, "before"), _as_vectors(after, "after")
-    u, _, vt = np.linalg.svd(a.T @ b)
-    d = np.sign(np.linalg.det(vt.T @ u.T)) or 1.0
-    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+    with warnings.catch_warnings():  # all parallel: the spin is free, as documented
+        warnings.simplefilter("ignore", UserWarning)
+        rotation, _ = Rotation.align_vectors(b.reshape(-1, 3), a.reshape(-1, 3))
+    return np.asarray(rotation.as_matrix(), dtype=float)
