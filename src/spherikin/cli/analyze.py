@@ -8,7 +8,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..analysis import analyze_pose
+from ..analysis import analyze
 from ..spec import builtin_names, builtin_text, load_mechanism
 from ._app import MECH_HELP, app, check_tol, console, load, parse_input_values, print_json
 
@@ -51,12 +51,7 @@ def analyze_command(
     mechanism = load(mech)
     values = parse_input_values(input, mechanism)
     check_tol(tol)
-    axes = None
-    if values:
-        from ..position import solve_inputs  # position analysis
-
-        axes = solve_inputs(mechanism, values)
-    result = analyze_pose(mechanism, axes, tol=tol)
+    result = analyze(mechanism, values, tol=tol)
     data = result.as_dict()
     if json_out:
         print_json(data)
