@@ -110,6 +110,19 @@ SUB_FIELDS = ("ratio", "measure_8a", "measure_8b", "measure_9a", "measure_9b", "
 N_SUB = 4
 
 
+@njit(inline="always")
+def _relative_velocity(path: Any, a: int, b: int, x: Any, ax: Any) -> tuple[float, float, float]:  # pragma: no cover
+    """Angular velocity of link a relative to link b for joint rates x (the velocity map
+    of :func:`spherikin.kinematics.velocity.link_velocity_map`)."""
+    w0 = w1 = w2 = 0.0
+    for j in range(ax.shape[0]):
+        coef = (path[a, j] - path[b, j]) * x[j]
+        w0 += coef * ax[j, 0]
+        w1 += coef * ax[j, 1]
+        w2 += coef * ax[j, 2]
+    return w0, w1, w2
+
+
 @njit
 def _fill_constraints(ax: Any, s: int, loops: Any, locked: Any, n_locked: int, a: Any,
                       transpose: bool) -> int:  # pragma: no cover
@@ -312,12 +325,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
                 if not np.isnan(geo[ca, cb, 0]):
                     poles[t, 0], poles[t, 1], poles[t, 2] = geo[ca, cb, 0], geo[ca, cb, 1], geo[ca, cb, 2]
                     continue
-                w0 = w1 = w2 = 0.0
-                for j in range(n_j):
-                    coef = (path[a, j] - path[b, j]) * x1[j]
-                    w0 += coef * ax[j, 0]
-                    w1 += coef * ax[j, 1]
-                    w2 += coef * ax[j, 2]
+                w0, w1, w2 = _relative_velocity(path, a, b, x1, ax)
                 n1 = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
                 if n1 > tol:
                     set_shell(poles[t], w0 / n1, w1 / n1, w2 / n1)
@@ -359,12 +367,7 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
             if (not np.isnan(b_)) and abs(b_) > tol and not np.isnan(a_):
                 ratio_poles = a_ / b_ * in_sign
             thetadot = x1[joint]
-            o0 = o1 = o2 = 0.0
-            for j in range(n_j):
-                coef = (path[o_link, j] - path[k_link, j]) * x1[j]
-                o0 += coef * ax[j, 0]
-                o1 += coef * ax[j, 1]
-                o2 += coef * ax[j, 2]
+            o0, o1, o2 = _relative_velocity(path, o_link, k_link, x1, ax)
             pk0 = 0.0 if np.isnan(p_ok[0]) else p_ok[0]
             pk1 = 0.0 if np.isnan(p_ok[1]) else p_ok[1]
             pk2 = 0.0 if np.isnan(p_ok[2]) else p_ok[2]
