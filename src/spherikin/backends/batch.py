@@ -115,15 +115,18 @@ def analyze_poses(
     engine : {"auto", "compiled", "numpy"}
         ``"compiled"``: the compiled kernel of :mod:`spherikin.backends.compiled` (results equal
         the NumPy kernels' to rounding; poses it cannot certify are recomputed by them);
-        ``"numpy"``: the kernels of :mod:`spherikin.kinematics.singularity`; ``"auto"``: compiled
-        for batches of at least ``compiled.MIN_BATCH`` poses where it applies.
+        ``"numpy"``: the reference executor :mod:`spherikin.backends.reference`; ``"auto"``:
+        compiled for batches of at least ``compiled.MIN_BATCH`` poses where it applies
+        (:func:`use_compiled` decides).
     signed : bool
-        Also return ``W`` (..., 3, n) and ``f_II`` (...) of :func:`~spherikin.kinematics.velocity.output_velocities`
-        and :func:`~spherikin.kinematics.velocity.type_ii_measure` (the data of the sign-change tests).
+        Also return ``W`` (..., 3, n) and ``f_II`` (...) of
+        :func:`~spherikin.kinematics.velocity.output_velocities` and
+        :func:`~spherikin.kinematics.velocity.type_ii_measure` (the data of the sign tests).
 
     Returns
     -------
     dict of ndarray, each of shape (...)
+        The Dataset's variables by name (the layout of :mod:`spherikin.sweeps`):
         ``ratio`` (1-dof: output rate / input rate, NaN where undefined or for n-dof),
         ``ratio_<input>`` (n-dof: the ratio of each single-input sub-mechanism),
         ``measure_<cond>`` for each of :func:`measure_names`, ``type`` and ``paper_type``
