@@ -9,11 +9,21 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip >/dev/null
 
-install: $(BIN)/python
-	$(BIN)/python -m pip install -e ".[all]"
+# The stamp is touched after a successful install: `install` (and so `demo`) skips pip
+# until pyproject.toml changes or the venv is made anew.
+STAMP := $(VENV)/.installed
 
-install-test: install
+install: $(STAMP)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e ".[all]"
+	@touch $(STAMP)
+
+install-test: $(VENV)/.installed-test
+
+$(VENV)/.installed-test: $(STAMP)
 	$(BIN)/python -m pip install pytest hypothesis playwright ruff mypy
+	@touch $@
 
 demo: install
 	@mkdir -p out

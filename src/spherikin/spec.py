@@ -14,9 +14,12 @@ Examples
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
+import types
+import typing
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -94,15 +97,83 @@ def _path(loc: tuple[Any, ...]) -> str:
     return out
 
 
+def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
+    """The schema model of the mapping at a field path (``("joints", 3)`` -> JointSpec)."""
+    model: type[BaseModel] = MechanismSpec
+    annotation: Any = None
+    for part in loc:
+        if isinstance(part, int):
+            if annotation is None:
+                return None
+            continue
+        field = model.model_fields.get(str(part))
+        if field is None:
+            return None
+        annotation = field.annotation
+        found = _model_in(annotation)
+        if found is None:
+            return None
+        model = found
+    return model
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The model a field's annotation holds, through lists, optionals and Annotated."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    origin = typing.get_origin(annotation)
+    if origin is None:
+        return None
+    args = typing.get_args(annotation)
+    if origin is typing.Annotated:
+        args = args[:1]
+    elif origin not in (list, typing.Union, types.UnionType):
+        return None
+    for arg in args:
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _meant(loc: tuple[Any, ...]) -> str | None:
+    """The known field that an unknown one at `loc` is spelt like, if any."""
+    key = loc[-1] if loc else None
+    model = _model_at(loc[:-1])
+    if not isinstance(key, str) or model is None:
+        return None
+    close = difflib.get_close_matches(key, list(model.model_fields), n=1)
+    return close[0] if close else None
+
+
+def _unknown_field(loc: tuple[Any, ...]) -> str:
+    """``unknown field``, and where a known field is spelt alike, which one was meant."""
+    meant = _meant(loc)
+    return "unknown field" if meant is None else f"unknown field {loc[-1]!r}; did you mean {meant!r}?"
+
+
+def _loc(err: Any) -> tuple[Any, ...]:
+    return tuple(p for p in err["loc"] if not (isinstance(p, str) and p in {"function-after"}))
+
+
 def _first_error(exc: ValidationError) -> SpecError:
-    err = exc.errors(include_url=False)[0]
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in {"function-after"}))
+    errors = exc.errors(include_url=False)
+    err = errors[0]
+    loc = _loc(err)
+    if err["type"] == "missing":
+        # A misspelt key makes the field it meant missing (reported first): name the
+        # misspelling instead, with the field it is spelt like.
+        for other in errors:
+            where = _loc(other)
+            if other["type"] == "extra_forbidden" and where[:-1] == loc[:-1] and _meant(where) == loc[-1]:
+                err, loc = other, where
+                break
     msg = err["msg"]
     if err["type"] == "value_error":
         # Our own validators: the message already says what was got.
         msg = msg.removeprefix("Value error, ")
     elif err["type"] == "extra_forbidden":
-        msg = "unknown field"
+        msg = _unknown_field(loc)
     elif err["type"] == "missing":
         msg = "required field is missing"
     else:

@@ -8,6 +8,7 @@ import sys
 from typing import Any
 
 import typer
+import typer.core
 from rich.console import Console
 
 from ..analysis import check_tol
@@ -22,6 +23,51 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _flag_type(self: typer.core.TyperOption, ctx: Any) -> str | None:
+    """The type shown beside an option in ``--help``: none for a flag.
+
+    Typer's rich help panel prints every option's type, flags included (``--json
+    <bool>``), although its plain help, like click's, shows a flag bare. A flag takes no
+    value, so it gets no type here; every other option keeps typer's own.
+    """
+    if self.is_flag or self.count:
+        return None
+    return _TYPER_DISPLAY_TYPE(self, ctx)
+
+
+_TYPER_DISPLAY_TYPE = typer.core.TyperOption.display_type_rich
+setattr(typer.core.TyperOption, "display_type_rich", _flag_type)  # noqa: B010  (one place, for every command)
+
+
+def version_string() -> str:
+    """``spherikin X.Y.Z``: the installed distribution's version, as ``spherikin.__version__``.
+
+    Read from the package metadata here because the command line sits below the public
+    API (``spherikin/__init__``) in the layers and may not import it.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return f"spherikin {version('spherikin')}"
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "spherikin 0+unknown"
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        console.print(version_string(), highlight=False)
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main_options(
+    version: bool = typer.Option(False, "--version", is_eager=True, callback=_show_version,
+                                 help="Print the version and exit."),
+) -> None:
+    """Kinematic and singularity analysis of spherical mechanisms by instant poles."""
+
 
 # No emoji codes: messages quote file contents and arguments (``A=a:b:c`` must not become
 # an emoji); names are escaped from markup where they are printed.

@@ -20,7 +20,7 @@ from rich.table import Table
 from ..analysis import PathAnalysis, analyze_path
 from ..errors import InputError
 from ..model import Mechanism
-from ..position import find_assembly_modes, trace_path
+from ..position import PathResult, find_assembly_modes, trace_path
 from ._app import (
     MECH_HELP,
     app,
@@ -133,6 +133,12 @@ def trace_command(
     ] = None,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the path as CSV to this file.")] = None,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
+    json_out: Annotated[bool, typer.Option("--json", help=(
+        "Print one JSON object instead of the table: name, inputs, count, assembled (how many "
+        "steps), steps (per step: step, inputs_deg (offsets from the file's pose), assembled, "
+        "ratio, type (singularity type), error (why the analysis failed)), dead_centres (kind, "
+        "inputs_deg, sigma_min, first_step) and failures (the steps not assembled, grouped: "
+        "cause, steps)."))] = False,
 ) -> None:
     """Follow a path of inputs on the branch of the file's pose: assembled or not, ratio and
     singularity type per step; stops at input dead centres instead of changing branch."""
@@ -146,12 +152,54 @@ def trace_command(
         analysing = progress.add_task("analysing", total=n)
         steps = analyze_path(mechanism, result, tol=tol,
                              progress=lambda done, total: progress.update(analysing, completed=done))
+    if json_out:
+        if out is not None:
+            _write_csv(out, mechanism, steps)
+        print_json(trace_json(mechanism, steps))
+        return
     if out is not None:
         _write_csv(out, mechanism, steps)
         console.print(f"wrote {n} steps to {escape(str(out))} ({int(result.reached.sum())} assembled)")
     else:
         _print_table(mechanism, steps)
     _print_summary(steps)
+
+
+def _failures(result: PathResult) -> dict[str, list[int]]:
+    """The steps not assembled, grouped by cause in the order met."""
+    by_cause: dict[str, list[int]] = {}
+    for k in range(len(result)):
+        if not result.reached[k]:  # the steps stopped by one dead centre share its cause
+            by_cause.setdefault(result.causes[k] or result.reasons[k], []).append(k)
+    return by_cause
+
+
+def trace_json(mech: Mechanism, steps: PathAnalysis) -> dict[str, Any]:
+    """The object ``trace --json`` prints (degrees; inputs as offsets from the file's pose)."""
+    result = steps.path
+    return {
+        "name": mech.name,
+        "inputs": list(mech.inputs),
+        "count": len(result),
+        "assembled": int(result.reached.sum()),
+        "steps": [
+            {"step": k,
+             "inputs_deg": {name: math.degrees(float(result.values[name][k])) for name in mech.inputs},
+             "assembled": bool(result.reached[k]),
+             "ratio": steps.ratio[k],
+             "type": steps.type[k],
+             "error": steps.error[k]}
+            for k in range(len(result))
+        ],
+        "dead_centres": [
+            {"kind": dc.kind,
+             "inputs_deg": {name: math.degrees(v) for name, v in dc.values.items()},
+             "sigma_min": float(dc.sigma_min),
+             "first_step": int(step)}
+            for dc, step in zip(result.dead_centres, result.dead_centre_steps)
+        ],
+        "failures": [{"cause": cause, "steps": ks} for cause, ks in _failures(result).items()],
+    }
 
 
 def _print_table(mech: Mechanism, steps: PathAnalysis) -> None:
@@ -180,13 +228,8 @@ def _print_summary(steps: PathAnalysis) -> None:
     for dc, step in zip(result.dead_centres, result.dead_centre_steps):
         label = "dead centre" if dc.kind == "fold" else "branch point (branches cross; the path stops)"
         console.print(f"{label} at {escape(_describe(dc.values))} (first met by step {step})")
-    missing = [k for k in range(len(result)) if not result.reached[k]]
-    if missing:
-        by_cause: dict[str, list[int]] = {}
-        for k in missing:  # the steps stopped by one dead centre share its cause
-            by_cause.setdefault(result.causes[k] or result.reasons[k], []).append(k)
-        for cause, ks in by_cause.items():
-            console.print(f"[yellow]not assembled[/yellow] at steps {_runs(ks)}: {escape(cause)}", highlight=False)
+    for cause, ks in _failures(result).items():
+        console.print(f"[yellow]not assembled[/yellow] at steps {_runs(ks)}: {escape(cause)}", highlight=False)
     errors = [(k, e) for k, e in enumerate(steps.error) if e]
     for k, message in errors[:5]:
         err_console.print(f"warning: step {k}: analysis failed: {escape(message)}", highlight=False, soft_wrap=True)
