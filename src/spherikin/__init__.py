@@ -50,13 +50,9 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name == "__version__":  # read from the installed metadata on first use (it is slow)
-        from importlib.metadata import PackageNotFoundError, version
+        from .version import version
 
-        try:
-            value: Any = version("spherikin")
-        except PackageNotFoundError:  # pragma: no cover - running from a source tree
-            value = "0+unknown"
-        globals()[name] = value
+        globals()[name] = value = version()
         return value
     module = _WHERE.get(name)
     if module is None:

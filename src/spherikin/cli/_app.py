@@ -15,6 +15,7 @@ from ..analysis import check_tol
 from ..errors import InputError
 from ..model import Mechanism
 from ..spec import load_mechanism
+from ..version import version
 
 app = typer.Typer(
     name="spherikin",
@@ -42,17 +43,8 @@ setattr(typer.core.TyperOption, "display_type_rich", _flag_type)  # noqa: B010  
 
 
 def version_string() -> str:
-    """``spherikin X.Y.Z``: the installed distribution's version, as ``spherikin.__version__``.
-
-    Read from the package metadata here because the command line sits below the public
-    API (``spherikin/__init__``) in the layers and may not import it.
-    """
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return f"spherikin {version('spherikin')}"
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree
-        return "spherikin 0+unknown"
+    """``spherikin X.Y.Z``: the installed distribution's version (``spherikin.__version__``)."""
+    return f"spherikin {version()}"
 
 
 def _show_version(value: bool) -> None:
