@@ -5,7 +5,8 @@
 (every input turned), as written before the internals were reorganised. Every number must
 agree to 1e-12 and everything else exactly, except the dof fields, whose meaning changed
 on purpose: ``dof`` is now the mobility (the former ``gruebler_dof``, dropped), and
-``instantaneous_dof`` is the rank figure (the former ``dof``).
+``instantaneous_dof`` is the rank figure (the former ``dof``). Keys added to the top level
+since (``ADDED``) are allowed; every key of before must still be there and agree.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from spherikin.spec import builtin_names
 DATA = Path(__file__).parent / "data"
 GOLDEN = json.loads((DATA / "golden" / "analyze.json").read_text())
 TOL = 1e-12
+#: Top-level keys added to ``analyze --json`` since the golden data was written.
+ADDED = frozenset({"grashof"})
 
 
 def _compare(new: Any, old: Any, where: str) -> None:
@@ -56,4 +59,8 @@ def test_analyze_json_unchanged(case: str, capsys: pytest.CaptureFixture[str]) -
     old = dict(entry["json"])
     assert new.pop("dof") == old.pop("gruebler_dof")
     assert new.pop("instantaneous_dof") == old.pop("dof")
+    added = set(new) - set(old)
+    assert added <= ADDED, f"{case}: keys {sorted(added - ADDED)} are new"
+    for key in added:
+        del new[key]
     _compare(new, old, case)

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from .backends.plan import SubPlan, analysis_plan
 from .backends.reference import RELATION_POLES, SubArrays, multi_dof_kernel, single_dof_kernel
 from .errors import InputError, SpherikinError
+from .kinematics.grashof import GrashofClass, four_bar_grashof
 from .kinematics.poles import InstantPoles, instant_poles, kennedy_poles
 from .kinematics.singularity import (
     CONDITIONS_1DOF,
@@ -105,6 +106,10 @@ class PoseAnalysis:
     singularity : Singularity
     submechanisms : tuple of SubMechanismAnalysis or None
         n-dof: one per input (empty for an output point); None for 1-dof.
+    grashof : GrashofClass or None
+        A spherical four-bar (4 links, 4 revolute joints in one loop, the input at the
+        frame): its spherical Grashof class from its arcs
+        (:func:`spherikin.kinematics.grashof.grashof_class`); None for any other mechanism.
     """
 
     mechanism: Mechanism
@@ -115,6 +120,7 @@ class PoseAnalysis:
     relation: SingleDofResult | None
     singularity: Singularity
     submechanisms: tuple[SubMechanismAnalysis, ...] | None = None
+    grashof: GrashofClass | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON object of ``analyze --json`` (docs/json.md)."""
@@ -132,6 +138,8 @@ class PoseAnalysis:
         out["singularity"] = self.singularity.as_dict()
         if self.submechanisms is not None:
             out["submechanisms"] = [s.as_dict() for s in self.submechanisms]
+        if self.grashof is not None:
+            out["grashof"] = self.grashof.as_dict()
         return out
 
 
@@ -186,12 +194,14 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     dof, inst = mech.gruebler_dof, va.dof
     if plan.output_point is not None:
         subs = () if len(mech.inputs) > 1 else None
-        return PoseAnalysis(mech, dof, inst, poles, None, None, point_output_singularity(mech, axes, tol), subs)
+        return PoseAnalysis(mech, dof, inst, poles, None, None, point_output_singularity(mech, axes, tol), subs,
+                            four_bar_grashof(mech))
     if len(mech.inputs) == 1:
         k = single_dof_kernel(mech, axes, sub=plan.subs[0], tol=tol, geometric=geometric,
                               svd=(va.singular_values, va.basis))
         single = single_dof_result(k, mech.inputs[0], tol)
-        return PoseAnalysis(mech, dof, inst, poles, single.ratio, single, single.singularity)
+        return PoseAnalysis(mech, dof, inst, poles, single.ratio, single, single.singularity,
+                            grashof=four_bar_grashof(mech))
     arrays, sub_poles = [], []
     for sub in plan.subs:
         k, p = _sub_analysis(mech, axes, sub, tol)

@@ -9,6 +9,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..analysis import analyze
+from ..kinematics.grashof import GrashofClass
 from ..spec import builtin_names, builtin_text, load_mechanism
 from ._app import MECH_HELP, app, check_tol, console, load, parse_input_values, print_json
 
@@ -59,10 +60,18 @@ def analyze_command(
     _print_tables(data, result)
 
 
+def grashof_line(g: GrashofClass) -> str:
+    """One line: the spherical Grashof class and the links that turn fully."""
+    turns = ", ".join(g.full_turn) if g.full_turn else "none"
+    return f"spherical Grashof class: {g.kind} ({g.code}); turns fully: {escape(turns)}"
+
+
 def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
     mech = result.mechanism
     console.print(f"[bold]{escape(data['name'] or 'mechanism')}[/bold]: {len(mech.links)} links, {len(mech.joints)} joints, "
                   f"dof {data['dof']} (instantaneous {data['instantaneous_dof']})")
+    if result.grashof is not None:
+        console.print(grashof_line(result.grashof), highlight=False)
     pose = Table(title="pose (unit joint axes, frame coordinates)")
     for col in ("joint", "type", "links", "axis"):
         pose.add_column(col, no_wrap=True)

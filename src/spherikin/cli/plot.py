@@ -9,9 +9,11 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
+from ..kinematics.grashof import four_bar_grashof
 from ..position import solve_inputs
 from ..spec import mechanism_from_dict
 from ._app import MECH_HELP, app, console, load, parse_input_values
+from .analyze import grashof_line
 
 
 def _plot_package():  # type: ignore[no-untyped-def]
@@ -140,6 +142,7 @@ def new_command(
     agile_eye: Annotated[bool, typer.Option("--agile-eye", help="3-RRR: the Agile Eye (all arcs 90, orthogonal axes).")] = False,
     branch: Annotated[int, typer.Option(help="Assembly branch: +1 (open) or -1 (crossed).")] = 1,
     name: Annotated[str | None, typer.Option(help="The mechanism's name in the file.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite the file if it exists.")] = False,
 ) -> None:
     """Write a mechanism file from a family and its dimensions (arcs and angles in degrees)."""
     from spherikin import families
@@ -159,6 +162,8 @@ def new_command(
     suffix = out.suffix.lower()
     if suffix not in (".yaml", ".yml", ".json"):
         raise InputError(f"--out {str(out)!r}: expected a .yaml, .yml or .json file")
+    if out.exists() and not force:
+        raise InputError(f"--out {str(out)!r}: the file exists; give --force to overwrite it")
     if out.parent and not out.parent.exists():
         raise InputError(f"--out {str(out)!r}: the directory {str(out.parent)!r} does not exist")
     rad = {k: math.radians(v) for k, v in given.items()}
@@ -200,5 +205,8 @@ def new_command(
         out.write_text(text, encoding="utf-8")
     except OSError as exc:
         raise InputError(f"--out {str(out)!r}: cannot write: {exc.strerror}") from None
-    load_file(out)  # the written file validates
+    written = load_file(out)  # the written file validates
     console.print(f"wrote {out}", highlight=False)
+    grashof = four_bar_grashof(written)
+    if grashof is not None:
+        console.print(grashof_line(grashof), highlight=False)
