@@ -97,10 +97,6 @@ class AnalysisPlan:
     output_point: int | None
     square: bool
 
-    @property
-    def n_inputs(self) -> int:
-        return len(self.inputs)
-
 
 def sub_plan(mech: Mechanism, input_joint: str, locked: tuple[str, ...]) -> SubPlan:
     """The plan of the single-dof mechanism driven by `input_joint`, `locked` held."""
