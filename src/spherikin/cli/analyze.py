@@ -10,6 +10,7 @@ from rich.table import Table
 
 from ..analysis import analyze
 from ..kinematics.grashof import GrashofClass
+from ..kinematics.singularity import type_summary
 from ..spec import builtin_names, builtin_text, load_mechanism
 from ._app import MECH_HELP, app, check_tol, console, load, parse_input_values, print_json
 
@@ -108,7 +109,7 @@ def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
 
 
 def _print_singularity(title: str, sing: dict) -> None:
-    console.print(f"{title}: type [bold]{sing['type']}[/bold] (paper's conditions: {sing.get('paper_type') or 'n/a'})")
+    console.print(f"{title}: {escape(type_summary(sing['type'], sing.get('paper_type')))}", highlight=False)
     table = Table()
     table.add_column("condition")
     table.add_column("measure", justify="right")

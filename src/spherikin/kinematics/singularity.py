@@ -66,6 +66,21 @@ def type_code(type_i: NDArray[np.bool_], type_ii: NDArray[np.bool_]) -> NDArray[
     return (np.asarray(type_i, dtype=np.int8) + 2 * np.asarray(type_ii, dtype=np.int8)).astype(np.int8)
 
 
+def type_summary(kind: str, paper_type: str | None) -> str:
+    """The type and the paper's conditions in words, as ``spherikin analyze`` and the figures say them.
+
+    ``type II (paper's conditions: II)`` where they agree; where they differ, which one the
+    type is: ``type none by the rank truth; the paper's conditions give III``; and
+    ``type I by the rank truth; the paper's conditions do not apply`` where they do not
+    apply (`paper_type` None).
+    """
+    if paper_type is None:
+        return f"type {kind} by the rank truth; the paper's conditions do not apply"
+    if paper_type == kind:
+        return f"type {kind} (paper's conditions: {paper_type})"
+    return f"type {kind} by the rank truth; the paper's conditions give {paper_type}"
+
+
 # ---------------------------------------------------------------------- rank truth
 POINT_OUTPUT_NOTE = (
     "the output is a point (the axis point of joint {joint}), not a link: the instant-pole method "
@@ -197,6 +212,10 @@ class Singularity:
     measures: dict[str, float]
     paper_type: str | None
     note: str | None = None
+
+    def summary(self) -> str:
+        """:func:`type_summary` of this pose."""
+        return type_summary(self.type, self.paper_type)
 
     def as_dict(self) -> dict[str, Any]:
         return {
