@@ -24,7 +24,7 @@ DATA = Path(__file__).parent / "data"
 GOLDEN = json.loads((DATA / "golden" / "analyze.json").read_text())
 TOL = 1e-12
 #: Top-level keys added to ``analyze --json`` since the golden data was written.
-ADDED = frozenset({"grashof"})
+ADDED = frozenset({"grashof", "angles", "output_angle", "transmission"})
 
 
 def _compare(new: Any, old: Any, where: str) -> None:

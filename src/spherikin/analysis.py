@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from .backends.plan import SubPlan, analysis_plan
 from .backends.reference import RELATION_POLES, SubArrays, multi_dof_kernel, single_dof_kernel
 from .errors import InputError, SpherikinError
+from .kinematics.angles import PoseAngles, point_paths, pose_angles
 from .kinematics.grashof import GrashofClass, four_bar_grashof
 from .kinematics.poles import InstantPoles, instant_poles, kennedy_poles
 from .kinematics.singularity import (
@@ -110,6 +111,9 @@ class PoseAnalysis:
         A spherical four-bar (4 links, 4 revolute joints in one loop, the input at the
         frame): its spherical Grashof class from its arcs
         (:func:`spherikin.kinematics.grashof.grashof_class`); None for any other mechanism.
+    angles : PoseAngles or None
+        Every joint's absolute angle and offset from the file's pose, the output angle ψ
+        and the transmission angles (:mod:`spherikin.kinematics.angles`, radians).
     """
 
     mechanism: Mechanism
@@ -121,6 +125,7 @@ class PoseAnalysis:
     singularity: Singularity
     submechanisms: tuple[SubMechanismAnalysis, ...] | None = None
     grashof: GrashofClass | None = None
+    angles: PoseAngles | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON object of ``analyze --json`` (docs/json.md)."""
@@ -138,6 +143,12 @@ class PoseAnalysis:
         out["singularity"] = self.singularity.as_dict()
         if self.submechanisms is not None:
             out["submechanisms"] = [s.as_dict() for s in self.submechanisms]
+        if self.angles is not None:
+            angles = self.angles.as_dict()
+            out["angles"] = angles["angles"]
+            if len(mech.inputs) == 1 and mech.output.point is None:
+                out["output_angle"] = angles["output_angle"]
+            out["transmission"] = angles["transmission"]
         if self.grashof is not None:
             out["grashof"] = self.grashof.as_dict()
         return out
@@ -184,6 +195,7 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     (1, 'none')
     """
     check_tol(tol)
+    angles = pose_angles(mech, axes)
     if axes is not None:
         mech = mech.with_axes(axes)
     axes = mech.axes
@@ -195,13 +207,13 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     if plan.output_point is not None:
         subs = () if len(mech.inputs) > 1 else None
         return PoseAnalysis(mech, dof, inst, poles, None, None, point_output_singularity(mech, axes, tol), subs,
-                            four_bar_grashof(mech))
+                            four_bar_grashof(mech), angles)
     if len(mech.inputs) == 1:
         k = single_dof_kernel(mech, axes, sub=plan.subs[0], tol=tol, geometric=geometric,
                               svd=(va.singular_values, va.basis))
         single = single_dof_result(k, mech.inputs[0], tol)
         return PoseAnalysis(mech, dof, inst, poles, single.ratio, single, single.singularity,
-                            grashof=four_bar_grashof(mech))
+                            grashof=four_bar_grashof(mech), angles=angles)
     arrays, sub_poles = [], []
     for sub in plan.subs:
         k, p = _sub_analysis(mech, axes, sub, tol)
@@ -209,7 +221,7 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
         sub_poles.append(p)
     multi = multi_dof_result(mech, multi_dof_kernel(mech, axes, tol, subs=tuple(arrays)), tol)
     subs_out = tuple(SubMechanismAnalysis(s, p) for s, p in zip(multi.submechanisms, sub_poles))
-    return PoseAnalysis(mech, dof, inst, poles, None, None, multi.singularity, subs_out)
+    return PoseAnalysis(mech, dof, inst, poles, None, None, multi.singularity, subs_out, angles=angles)
 
 
 def _sub_analysis(mech: Mechanism, axes: FloatArray, sub: SubPlan, tol: float) -> tuple[SubArrays, InstantPoles]:
@@ -385,16 +397,24 @@ class PathAnalysis:
         The singularity type per step ("none", "I", "II", "III"); None where not reached.
     error : tuple of (str or None)
         Why the analysis of a reached step failed; None where it did not.
+    angles : PoseAngles or None
+        The joint angles, ψ and transmission angles per step (arrays of shape (n, J) and
+        (n,); NaN where not reached), :mod:`spherikin.kinematics.angles`.
+    points : tuple of ndarray, shape (n, 3)
+        The paths of the traced points (the `points` of :func:`analyze_path`), NaN where
+        not reached.
     """
 
     path: PathResult
     ratio: tuple[float | None, ...]
     type: tuple[str | None, ...]
     error: tuple[str | None, ...]
+    angles: PoseAngles | None = None
+    points: tuple[FloatArray, ...] = ()
 
 
 def analyze_path(mech: Mechanism, result: PathResult, tol: float = TOL,
-                 progress: Any = None) -> PathAnalysis:
+                 progress: Any = None, points: Sequence[tuple[str, Any]] = ()) -> PathAnalysis:
     """Analyse every reached step of a path from :func:`spherikin.position.trace_path`.
 
     Parameters
@@ -404,12 +424,23 @@ def analyze_path(mech: Mechanism, result: PathResult, tol: float = TOL,
     tol : float
     progress : callable, optional
         Called as ``progress(done, total)`` after each step.
+    points : sequence of (str, 3-vector)
+        Points fixed to links to follow: (link, the point at the file's pose in frame
+        coordinates); :func:`spherikin.kinematics.angles.point_paths`.
 
     Returns
     -------
     PathAnalysis
+
+    Raises
+    ------
+    InputError
+        For a bad point or a link whose rotation the pose does not fix.
     """
     check_tol(tol)
+    with np.errstate(invalid="ignore"):
+        paths = tuple(point_paths(mech, result.axes, link, np.asarray(p, dtype=float)) for link, p in points)
+        angles = pose_angles(mech, result.axes)
     ratio: list[float | None] = []
     kind: list[str | None] = []
     error: list[str | None] = []
@@ -430,4 +461,4 @@ def analyze_path(mech: Mechanism, result: PathResult, tol: float = TOL,
         error.append(e)
         if progress is not None:
             progress(k + 1, len(result))
-    return PathAnalysis(result, tuple(ratio), tuple(kind), tuple(error))
+    return PathAnalysis(result, tuple(ratio), tuple(kind), tuple(error), angles, paths)

@@ -38,7 +38,8 @@ Range = tuple[float, float, float]
 
 
 def trace(mech: Mechanism, path: Mapping[str, ArrayLike], *, tol: float = TOL,
-          progress: Callable[[int, int], None] | None = None) -> PathAnalysis:
+          progress: Callable[[int, int], None] | None = None,
+          points: Sequence[tuple[str, Sequence[float]]] = ()) -> PathAnalysis:
     """Follow a path of inputs on the branch of the file's pose and analyse every step.
 
     Parameters
@@ -51,15 +52,22 @@ def trace(mech: Mechanism, path: Mapping[str, ArrayLike], *, tol: float = TOL,
         Tolerance of the singularity conditions.
     progress : callable (done, total), optional
         Called as the path is followed, then as the steps are analysed.
+    points : sequence of (link, (x, y, z))
+        Points fixed to links (given at the file's pose, frame coordinates) whose paths on
+        the sphere, the spherical coupler curves, are returned in ``points``.
 
     Returns
     -------
     PathAnalysis
         ``path`` (the poses: :class:`~spherikin.position.PathResult`, with the dead
-        centres met), and per step ``ratio``, ``type`` and ``error``.
+        centres met), and per step ``ratio``, ``type`` and ``error``; ``angles`` (joint
+        angles, ψ, transmission angles, radians) and ``points``.
     """
     check_tol(tol)
-    return analyze_path(mech, trace_path(mech, path, progress=progress), tol, progress=progress)
+    for link, _ in points:
+        if link not in mech.link_index:
+            raise InputError(f"no such link; links are {', '.join(mech.links)}", "trace_point", key=link)
+    return analyze_path(mech, trace_path(mech, path, progress=progress), tol, progress=progress, points=points)
 
 
 def modes(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, method: str = "auto",
@@ -95,7 +103,8 @@ def _degrees(ranges: Mapping[str, Sequence[float]], degrees: bool, argument: str
 def sweep(mech: Mechanism, ranges: Mapping[str, Sequence[float]], *, held: Mapping[str, float] | None = None,
           degrees: bool = False, branch: int | None = None, tol: float = TOL,
           out: str | os.PathLike[str] | None = None, resume: bool = False, curves: bool = True,
-          progress: Callable[[str, int, int], None] | None = None) -> Any:
+          progress: Callable[[str, int, int], None] | None = None,
+          points: Sequence[tuple[str, Sequence[float]]] = ()) -> Any:
     """Sweep one input (or map two) on one assembly branch and locate every singularity.
 
     Parameters
@@ -118,11 +127,15 @@ def sweep(mech: Mechanism, ranges: Mapping[str, Sequence[float]], *, held: Mappi
     curves : bool
         Trace the singularity curves of a map.
     progress : callable (stage, done, total), optional
+    points : sequence of (link, (x, y, z))
+        Points fixed to links (at the file's pose, frame coordinates) whose paths, the
+        spherical coupler curves, are stored as ``point_1``, ``point_2``, ...
 
     Returns
     -------
     xarray.Dataset
-        The layout of docs/json.md, "Sweep, map and design files".
+        The layout of docs/json.md, "Sweep, map and design files", with the joint angles
+        (``angle_<joint>``), ``output_angle`` (ψ) and ``transmission_<joint>`` in degrees.
 
     Examples
     --------
@@ -134,7 +147,8 @@ def sweep(mech: Mechanism, ranges: Mapping[str, Sequence[float]], *, held: Mappi
     check_tol(tol)
     deg = _degrees(ranges, degrees, "ranges")
     hold = {k: (float(v) if degrees else math.degrees(float(v))) for k, v in (held or {}).items()}
-    return run(mech, spec_from_ranges(deg, hold, tol, branch), out, resume=resume, progress=progress, curves=curves)
+    return run(mech, spec_from_ranges(deg, hold, tol, branch, points), out, resume=resume, progress=progress,
+               curves=curves)
 
 
 def map(mech: Mechanism, ranges: Mapping[str, Sequence[float]], **options: Any) -> Any:

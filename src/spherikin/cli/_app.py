@@ -137,6 +137,47 @@ def check_input_angle(item: str, degrees: float, option: str = "--input") -> Non
                          f"from the file's pose, got {degrees:g}")
 
 
+INPUT_ABSOLUTE_HELP = ("NAME=DEG: set input joint NAME to the absolute joint angle DEG (the same as "
+                       "--input NAME@DEG); see 'absolute angle' in the file format.")
+
+
+def split_input(item: str) -> tuple[str, str, str, bool]:
+    """``NAME=VALUE`` (an offset) or ``NAME@VALUE`` (absolute): (name, separator, value,
+    absolute); the separator is empty where there is none."""
+    at, eq = item.find("@"), item.find("=")
+    absolute = at >= 0 and (eq < 0 or at < eq)
+    name, sep, value = item.partition("@" if absolute else "=")
+    return name.strip(), sep, value, absolute
+
+
+def with_absolute(items: list[str] | None, absolute: list[str] | None, option: str = "--input-absolute") -> list[str]:
+    """``--input`` items followed by the ``--input-absolute NAME=DEG`` items as ``NAME@DEG``.
+
+    Raises
+    ------
+    InputError
+        For an absolute item without ``=``.
+    """
+    out = list(items or [])
+    for item in absolute or []:
+        name, sep, value = item.partition("=")
+        if not sep or "@" in item:
+            raise InputError(f"{option} {item!r}: expected NAME=DEG, an absolute joint angle in degrees")
+        out.append(f"{name}@{value}")
+    return out
+
+
+def _absolute_offset(item: str, mech: Mechanism, name: str, degrees: float, option: str) -> float:
+    """The offset (degrees, in (-180, 180]) that puts input `name` at the absolute angle `degrees`."""
+    from ..kinematics.angles import absolute_at_file, wrap
+
+    a0 = absolute_at_file(mech, name)
+    if not math.isfinite(a0):
+        raise InputError(f"{option} {item!r}: joint {name!r} has no absolute angle (one of its links carries no "
+                         "other joint); give an offset NAME=DEG")
+    return math.degrees(wrap(math.radians(degrees) - a0))
+
+
 def parse_input_values(
     items: list[str] | None, mech: Mechanism, option: str = "--input", in_degrees: bool = False
 ) -> dict[str, float]:
@@ -150,10 +191,10 @@ def parse_input_values(
     """
     out: dict[str, float] = {}
     for item in items or []:
-        name, sep, value = item.partition("=")
-        name = name.strip()
+        name, sep, value, absolute = split_input(item)
         if not sep or not name:
-            raise InputError(f"{option} {item!r}: expected NAME=DEG, e.g. {option} {mech.inputs[0]}=30")
+            raise InputError(f"{option} {item!r}: expected NAME=DEG (an offset from the file's pose) or NAME@DEG "
+                             f"(an absolute joint angle), e.g. {option} {mech.inputs[0]}=30")
         if name not in mech.inputs:
             raise InputError(f"{option} {item!r}: {name!r} is not an input joint; inputs are {', '.join(mech.inputs)}")
         try:
@@ -162,6 +203,8 @@ def parse_input_values(
             raise InputError(f"{option} {item!r}: expected a number of degrees, got {value!r}") from None
         if not math.isfinite(deg):
             raise InputError(f"{option} {item!r}: expected a finite number of degrees, got {value!r}")
+        if absolute:
+            deg = _absolute_offset(item, mech, name, deg, option)
         check_input_angle(item, deg, option)
         if name in out:
             raise InputError(f"{option} {item!r}: input {name!r} given twice")
@@ -187,12 +230,11 @@ def parse_input_ranges(
     """
     out: dict[str, tuple[float, float, float]] = {}
     for item in items or []:
-        name, sep, value = item.partition("=")
-        name = name.strip()
+        name, sep, value, absolute = split_input(item)
         parts = value.split(":")
         if not sep or not name or len(parts) != 3:
-            raise InputError(f"{option} {item!r}: expected NAME=START:STOP:STEP in degrees, e.g. "
-                             f"{mech.inputs[0]}=0:360:5")
+            raise InputError(f"{option} {item!r}: expected NAME=START:STOP:STEP in degrees (offsets from the file's "
+                             f"pose) or NAME@START:STOP:STEP (absolute joint angles), e.g. {mech.inputs[0]}=0:360:5")
         if name not in mech.inputs:
             raise InputError(f"{option} {item!r}: {name!r} is not an input joint; inputs are {', '.join(mech.inputs)}")
         try:
@@ -201,6 +243,9 @@ def parse_input_ranges(
             raise InputError(f"{option} {item!r}: START, STOP and STEP must be numbers of degrees") from None
         if not all(math.isfinite(v) for v in (start, stop, step)):
             raise InputError(f"{option} {item!r}: START, STOP and STEP must be finite")
+        if absolute:
+            shift = _absolute_offset(item, mech, name, start, option) - start
+            start, stop = start + shift, stop + shift
         check_input_angle(item, max(abs(start), abs(stop)), option)
         if ascending and (step <= 0 or stop < start):
             raise InputError(f"{option} {item!r}: expected START <= STOP and STEP > 0")

@@ -12,7 +12,17 @@ from ..analysis import analyze
 from ..kinematics.grashof import GrashofClass
 from ..kinematics.singularity import type_summary
 from ..spec import builtin_names, builtin_text, load_mechanism
-from ._app import MECH_HELP, app, check_tol, console, load, parse_input_values, print_json
+from ._app import (
+    INPUT_ABSOLUTE_HELP,
+    MECH_HELP,
+    app,
+    check_tol,
+    console,
+    load,
+    parse_input_values,
+    print_json,
+    with_absolute,
+)
 
 
 def _fmt_vec(v: list[float] | None) -> str:
@@ -44,14 +54,16 @@ def show_command(mech: Annotated[str, typer.Argument(help="Name of a built-in me
 def analyze_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP)],
     input: Annotated[
-        list[str] | None, typer.Option("--input", "-i", help="NAME=DEG: turn input joint NAME by DEG degrees.")
+        list[str] | None, typer.Option("--input", "-i", help=(
+            "NAME=DEG: turn input joint NAME by DEG degrees from the file's pose; NAME@DEG: set its absolute angle."))
     ] = None,
+    input_absolute: Annotated[list[str] | None, typer.Option("--input-absolute", help=INPUT_ABSOLUTE_HELP)] = None,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
 ) -> None:
     """Instant poles, input-output relation and singularity of a mechanism at a pose."""
     mechanism = load(mech)
-    values = parse_input_values(input, mechanism)
+    values = parse_input_values(with_absolute(input, input_absolute), mechanism)
     check_tol(tol)
     result = analyze(mechanism, values, tol=tol)
     data = result.as_dict()
@@ -79,6 +91,7 @@ def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
     for j in mech.joints:
         pose.add_row(escape(j.name), j.type, escape(" – ".join(j.links)), _fmt_vec(data["pose"][j.name]))
     console.print(pose)
+    print_angles(data, result)
     poles = Table(title="instant poles (positive shell; P_ab with the links' indices in the file)")
     for col in ("pole", "links", "point", "determined", "source"):
         poles.add_column(col, no_wrap=True)
@@ -106,6 +119,36 @@ def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
             f"ratio {'undefined' if ratio is None else f'{ratio:.6g}'}"
         )
         _print_singularity(f"sub-mechanism {escape(sub['input'])}", sub)
+
+
+def print_angles(data: dict, result) -> None:  # type: ignore[no-untyped-def]
+    """The joint angles (absolute and offset from the file's pose), ψ and the transmission angles."""
+    angles = data.get("angles")
+    if not angles:
+        return
+    mech = result.mechanism
+    inputs = set(mech.inputs)
+    trans = data.get("transmission", {})
+    table = Table(title="joint angles (degrees; absolute: between the joint's arcs, offset: turned from the file's pose)")
+    for col in ("joint", "absolute", "offset", "transmission"):
+        table.add_column(col, justify="left" if col == "joint" else "right", no_wrap=True)
+
+    def fmt(x: float | None) -> str:
+        return "—" if x is None else f"{x:.4f}"
+
+    for name, a in angles.items():
+        label = escape(name) + (" (input)" if name in inputs else "")
+        table.add_row(label, fmt(a["absolute"]), fmt(a["offset"]), fmt(trans[name]) if name in trans else "")
+    console.print(table)
+    if data.get("output_angle") is not None:
+        out = mech.output
+        console.print(f"output angle ψ ({escape(out.link)} relative to {escape(out.reference)}): "
+                      f"{data['output_angle']:.6f} degrees", highlight=False)
+    if trans:
+        worst = min(trans, key=lambda k: min(trans[k], 180.0 - trans[k]) if trans[k] is not None else 1e9)
+        if trans[worst] is not None:
+            console.print(f"transmission angles: nearest a dead centre at {escape(worst)}, {trans[worst]:.4f} degrees "
+                          "(0 or 180: dead centre; 90: best)", highlight=False)
 
 
 def _print_singularity(title: str, sing: dict) -> None:

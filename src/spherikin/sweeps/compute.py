@@ -17,10 +17,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..backends import analyze_poses
+from ..kinematics.angles import point_paths
 from ..model import Mechanism
 from . import runner
 from .curves import trace_curves
-from .dataset import empty_dataset, with_results
+from .dataset import angle_values, empty_dataset, with_results
 from .grid import SweepSpec, check_spec, input_vectors, row_chunks
 from .locate import SingularPose, locate_1d
 from .poser import Poser
@@ -46,7 +47,9 @@ def compute_chunk(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice) -
     Returns
     -------
     dict of ndarray
-        The grid variables of these rows (shape (rows, [n_1])), ``branch``, and ``W``
+        The grid variables of these rows (shape (rows, [n_1])), ``branch``, the joint
+        angles (:func:`~spherikin.sweeps.dataset.angle_values`), ``point_<k>`` (rows,
+        [n_1], 3), and ``W``
         (rows, [n_1], 3, n_inputs), ``f_II`` (see
         :func:`~spherikin.backends.analyze_poses` with ``signed=True``).
     axes : ndarray, shape (rows, [n_1,] J, 3)
@@ -56,6 +59,10 @@ def compute_chunk(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice) -
     axes, _ = poser.poses(vec)
     out = analyze_poses(mech, axes, spec.tol, signed=True)
     out["branch"] = np.where(out["assembled"], poser.branch, -1).astype(np.int32)
+    with np.errstate(invalid="ignore"):
+        out.update(angle_values(mech, axes))
+        for k, (link, p) in enumerate(spec.points, start=1):
+            out[f"point_{k}"] = point_paths(mech, axes, link, np.asarray(p))
     return out, axes
 
 

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..backends import NOT_ASSEMBLED, measure_names
 from ..errors import InputError
+from ..kinematics.angles import angle_plan, pose_angles
 from ..kinematics.singularity import TYPE_NAMES
 from ..model import Mechanism
 from .grid import SweepSpec
@@ -64,7 +65,14 @@ def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
             data[f"ratio_{n}"] = (dims, np.full(shape, np.nan), {"long_name": f"ratio of the sub-mechanism driven by {n}"})
     for m in measure_names(mech):
         data[f"measure_{m}"] = (dims, np.full(shape, np.nan), {"long_name": f"measure of condition {m} (0 where it holds)"})
+    data.update(angle_vars(mech, dims, shape))
+    for k, (link, p) in enumerate(spec.points, start=1):
+        data[f"point_{k}"] = ((*dims, "xyz"), np.full((*shape, 3), np.nan),
+                              {"long_name": f"path of a point fixed to link {link} (unit vector, frame coordinates)",
+                               "link": link, "at_file": list(p)})
     ds = xr.Dataset(data, coords=coords)
+    if spec.points:
+        ds = ds.assign_coords(xyz=("xyz", ["x", "y", "z"]))
     ds = ds.assign(singular_vars(mech, []))
     ds = ds.assign(curve_vars(spec, []))
     ds.attrs.update({
@@ -82,6 +90,37 @@ def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
         "input_convention": "offsets from the file's pose, degrees",
     })
     return ds
+
+
+def angle_vars(mech: Mechanism, dims: tuple[str, ...], shape: tuple[int, ...]) -> dict[str, Any]:
+    """The joint-angle variables of the layout, NaN-filled: ``angle_<joint>`` (absolute,
+    degrees, attribute ``at_file``: its value at the file's pose), ``output_angle`` (ψ,
+    1-dof with a joint between output and reference) and ``transmission_<joint>``."""
+    plan = angle_plan(mech)
+    out: dict[str, Any] = {}
+    for j, joint in enumerate(mech.joints):
+        a0 = float(np.degrees(plan.at_file[j]))
+        out[f"angle_{joint.name}"] = (dims, np.full(shape, np.nan), {
+            "units": "deg", "long_name": f"absolute angle of joint {joint.name} (between its arcs)",
+            "at_file": a0 if math.isfinite(a0) else np.nan})
+    if plan.output_joint >= 0 and len(mech.inputs) == 1:
+        out["output_angle"] = (dims, np.full(shape, np.nan), {
+            "units": "deg", "long_name": f"output angle psi ({mech.output.link} relative to {mech.output.reference})"})
+    for j in plan.transmission:
+        name = mech.joints[j].name
+        out[f"transmission_{name}"] = (dims, np.full(shape, np.nan), {
+            "units": "deg", "long_name": f"transmission angle at {name} (0 or 180: dead centre)"})
+    return out
+
+
+def angle_values(mech: Mechanism, axes: FloatArray) -> dict[str, FloatArray]:
+    """The values of :func:`angle_vars` (degrees) at poses (..., J, 3)."""
+    a = pose_angles(mech, axes)
+    out = {f"angle_{name}": np.degrees(a.absolute[..., j]) for j, name in enumerate(a.joints)}
+    if a.output_angle is not None and len(mech.inputs) == 1:
+        out["output_angle"] = np.degrees(a.output_angle)
+    out.update({f"transmission_{name}": np.degrees(v) for name, v in a.transmission.items()})
+    return out
 
 
 def singular_vars(mech: Mechanism, found: Sequence[SingularPose]) -> dict[str, Any]:
@@ -227,5 +266,5 @@ def summarize(ds: Any) -> dict[str, Any]:
     return out
 
 
-__all__ = ["curve_vars", "empty_dataset", "open_dataset", "singular_vars", "summarize", "with_results",
+__all__ = ["angle_values", "angle_vars", "curve_vars", "empty_dataset", "open_dataset", "singular_vars", "summarize", "with_results",
            "write_dataset"]

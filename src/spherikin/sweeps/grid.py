@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,12 +69,17 @@ class SweepSpec:
     branch : int or None
         Closed-form assembly mode (None: the file's), see
         :class:`~spherikin.sweeps.poser.Poser`.
+    points : tuple of (str, (float, float, float))
+        Points fixed to links whose paths on the sphere are stored (variables
+        ``point_1``, ``point_2``, ...): the link and the point at the file's pose, frame
+        coordinates (unit vectors).
     """
 
     axes: tuple[Axis, ...]
     held: dict[str, float] = field(default_factory=dict)
     tol: float = TOL
     branch: int | None = None
+    points: tuple[tuple[str, tuple[float, float, float]], ...] = ()
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -83,17 +88,21 @@ class SweepSpec:
 
     def as_json(self, mech: Mechanism) -> str:
         """The mechanism and the arguments as canonical JSON (the Dataset's ``spec``)."""
-        return json.dumps({
+        data: dict[str, object] = {
             "mechanism": mechanism_as_dict(mech),
             "axes": [[a.name, a.start, a.stop, a.step] for a in self.axes],
             "held": {k: float(v) for k, v in sorted(self.held.items())},
             "tol": self.tol,
             "branch": self.branch,
-        }, sort_keys=True)
+        }
+        if self.points:
+            data["points"] = [[link, list(p)] for link, p in self.points]
+        return json.dumps(data, sort_keys=True)
 
 
 def spec_from_ranges(ranges: Mapping[str, tuple[float, float, float]], held: Mapping[str, float] | None = None,
-                     tol: float = TOL, branch: int | None = None) -> SweepSpec:
+                     tol: float = TOL, branch: int | None = None,
+                     points: Sequence[tuple[str, Sequence[float]]] = ()) -> SweepSpec:
     """A SweepSpec from ``{name: (start, stop, step)}`` in degrees.
 
     Parameters
@@ -104,13 +113,31 @@ def spec_from_ranges(ranges: Mapping[str, tuple[float, float, float]], held: Map
         Offsets of other inputs, degrees.
     tol : float
     branch : int, optional
+    points : sequence of (str, 3-vector)
+        Points fixed to links to trace: (link, point at the file's pose); scaled to unit
+        length.
 
     Returns
     -------
     SweepSpec
+
+    Raises
+    ------
+    InputError
+        For a point that is not a finite, non-zero 3-vector.
     """
     return SweepSpec(tuple(Axis(n, *map(float, r)) for n, r in ranges.items()),
-                     {k: float(v) for k, v in (held or {}).items()}, float(tol), branch)
+                     {k: float(v) for k, v in (held or {}).items()}, float(tol), branch,
+                     tuple((str(link), _unit_point(link, p)) for link, p in points))
+
+
+def _unit_point(link: str, p: Sequence[float]) -> tuple[float, float, float]:
+    v = np.asarray(p, dtype=float).ravel()
+    n = float(np.linalg.norm(v)) if v.shape == (3,) and np.all(np.isfinite(v)) else 0.0
+    if n < 1e-12:
+        raise InputError(f"expected a finite, non-zero 3-vector, got {list(v)}", "trace_point", key=str(link))
+    u = v / n
+    return (float(u[0]), float(u[1]), float(u[2]))
 
 
 def check_spec(mech: Mechanism, spec: SweepSpec) -> None:
@@ -134,6 +161,9 @@ def check_spec(mech: Mechanism, spec: SweepSpec) -> None:
         raise InputError("an input is swept twice")
     if set(names) & set(spec.held):
         raise InputError(f"input {min(set(names) & set(spec.held))!r} is both swept and held")
+    for link, _ in spec.points:
+        if link not in mech.link_index:
+            raise InputError(f"no such link; links are {', '.join(mech.links)}", "trace_point", key=link)
     for a in spec.axes:
         if not (math.isfinite(a.start) and math.isfinite(a.stop) and math.isfinite(a.step)) or a.step <= 0 \
                 or a.stop < a.start:
