@@ -11,7 +11,13 @@ import pytest
 import spherikin
 from spherikin import families
 from spherikin.cli import main
-from spherikin.kinematics.angles import absolute_inputs, link_rotations, point_paths, pose_angles, wrap
+from spherikin.kinematics.angles import (
+    absolute_inputs,
+    link_rotations,
+    point_paths,
+    pose_angles,
+    wrap,
+)
 from spherikin.spec import load_mechanism, mechanism_from_dict
 
 
@@ -105,7 +111,7 @@ def test_transmission_angle_is_the_spherical_triangle_angle(name: str) -> None:
     assert names, "a transmission angle is defined at some joint"
     for joint in names:
         j = mech.joint_index[joint]
-        others = [[i for i, jj in enumerate(mech.joints) if link in jj.links and i != j][0]
+        others = [next(i for i, jj in enumerate(mech.joints) if link in jj.links and i != j)
                   for link in mech.joints[j].links]
         expected = np.degrees(_spherical_angle(axes[ok, j], axes[ok, others[0]], axes[ok, others[1]]))
         got = ds[f"transmission_{joint}"].values[ok]
@@ -150,8 +156,8 @@ def test_absolute_angle_is_measured_from_the_axes_independently() -> None:
         u = ax[j]
         refs = []
         for link in joint.links:
-            other = [i for i, jj in enumerate(mech.joints) if link in jj.links and i != j
-                     and np.linalg.norm(np.cross(ax[i], u)) > 1e-9][0]
+            other = next(i for i, jj in enumerate(mech.joints) if link in jj.links and i != j
+                     and np.linalg.norm(np.cross(ax[i], u)) > 1e-9)
             p = ax[other] - (ax[other] @ u) * u
             refs.append(p / np.linalg.norm(p))
         # the angle from refs[0] to refs[1] about u, by rotating refs[0] about u (Rodrigues)
