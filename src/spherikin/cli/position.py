@@ -17,10 +17,13 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ..analysis import PathAnalysis, analyze_path
-from ..errors import InputError
+from ..analysis import PathAnalysis, analyze_path, analyze_pose
+from ..errors import InputError, SpherikinError
+from ..families import dump_text
 from ..model import Mechanism
-from ..position import PathResult, find_assembly_modes, trace_path
+from ..position import AssemblyModes, PathResult, find_assembly_modes, trace_path
+from ..position.modes import mode_mechanism
+from ..spec import load_file, mechanism_as_dict
 from ._app import (
     MECH_HELP,
     app,
@@ -270,16 +273,32 @@ def modes_command(
     input: Annotated[
         list[str] | None, typer.Option("--input", "-i", help="NAME=DEG: input joint NAME turned by DEG degrees.")
     ] = None,
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
+    tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
+    write: Annotated[tuple[int, Path] | None, typer.Option(
+        "--write", metavar="N FILE",
+        help="Write assembly mode N (1-based: the number in the table, the `mode` field of --json) as a "
+        "mechanism file FILE (.yaml, .yml or .json) whose pose is that mode.")] = None,
+    force: Annotated[bool, typer.Option("--force", help="With --write: overwrite FILE if it exists.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help=(
+        "Print one JSON object instead of tables: name, inputs_deg, method, count, branch, branch_note and "
+        "modes (per mode: mode (1-based), index (0-based), branch, residual, type (singularity type), "
+        "error, pose)."))] = False,
 ) -> None:
-    """Every assembly mode (distinct pose) of a mechanism for given inputs."""
+    """Every assembly mode (distinct pose) of a mechanism for given inputs, with the
+    singularity type of each (as `spherikin analyze` gives it); --write saves one as a file."""
     mechanism = load(mech)
     values = parse_input_values(input, mechanism)
+    check_tol(tol)
+    if write is not None:
+        _check_write_target(*write, force)
     result = find_assembly_modes(mechanism, values)
     degrees = {name: math.degrees(v) for name, v in result.values.items()}
     error = result.unreachable(mechanism.name)
     if error is not None:
         raise error
+    kinds, errors = _mode_types(mechanism, result, tol)
+    if write is not None:
+        _write_mode(mechanism, result, *write, kinds)
     names = [j.name for j in mechanism.joints]
     if json_out:
         print_json({
@@ -290,7 +309,8 @@ def modes_command(
             "branch": result.branch,
             "branch_note": result.branch_reason or None,
             "modes": [
-                {"index": k, "branch": k == result.branch, "residual": float(result.residual[k]),
+                {"mode": k + 1, "index": k, "branch": k == result.branch, "residual": float(result.residual[k]),
+                 "type": kinds[k], "error": errors[k],
                  "pose": {name: [float(c) for c in result.axes[k, j]] for j, name in enumerate(names)}}
                 for k in range(len(result))
             ],
@@ -299,9 +319,18 @@ def modes_command(
     where = ", ".join(f"{k} = {v:.9g} deg" for k, v in degrees.items())
     console.print(f"[bold]{escape(mechanism.name or 'mechanism')}[/bold] at {escape(where)}: {len(result)} assembly mode(s) "
                   f"({result.method})")
+    summary = Table(title="assembly modes (N of --write N FILE)")
+    summary.add_column("mode", justify="right")
+    summary.add_column("singularity")
+    summary.add_column("closure residual", justify="right")
+    summary.add_column("branch of the file's pose")
+    for k in range(len(result)):
+        summary.add_row(str(k + 1), kinds[k] or "[red]error[/red]", f"{result.residual[k]:.2e}",
+                        "yes" if k == result.branch else "")
+    console.print(summary)
     for k in range(len(result)):
         mark = " — the branch of the file's pose" if k == result.branch else ""
-        table = Table(title=f"mode {k}{mark}")
+        table = Table(title=f"mode {k + 1}: singularity {kinds[k] or 'error'}{mark}")
         table.add_column("joint")
         table.add_column("links")
         table.add_column("axis")
@@ -310,3 +339,64 @@ def modes_command(
         console.print(table)
     if result.branch is None and result.branch_reason:
         console.print(f"note: no mode is the branch of the file's pose: {escape(result.branch_reason)}", highlight=False)
+    if write is not None:
+        n, out = write
+        console.print(f"wrote mode {n} (singularity {kinds[n - 1] or 'error'}) to {escape(str(out))}", highlight=False)
+
+
+def _mode_types(mech: Mechanism, result: AssemblyModes, tol: float) -> tuple[list[str | None], list[str | None]]:
+    """Each mode's singularity type by the rank truth (as `analyze` gives it), or why its
+    analysis failed (the type is then None, and a warning goes to stderr)."""
+    kinds: list[str | None] = []
+    errors: list[str | None] = []
+    for k in range(len(result)):
+        try:
+            kinds.append(analyze_pose(mech, result.axes[k], tol=tol).singularity.type)
+            errors.append(None)
+        except SpherikinError as exc:
+            kinds.append(None)
+            errors.append(str(exc))
+            err_console.print(f"warning: mode {k + 1}: analysis failed: {escape(str(exc))}", highlight=False,
+                              soft_wrap=True)
+    return kinds, errors
+
+
+_MODE_SUFFIXES = (".yaml", ".yml", ".json")
+
+
+def _check_write_target(n: int, out: Path, force: bool) -> None:
+    """What --write N FILE can be told before the modes are found."""
+    where = f"--write {n} {str(out)!r}"
+    if n < 1:
+        raise InputError(f"{where}: modes are numbered from 1, as in the table")
+    if out.suffix.lower() not in _MODE_SUFFIXES:
+        raise InputError(f"{where}: expected a .yaml, .yml or .json file, got {out.suffix or 'no suffix'!r}")
+    parent = out.parent
+    if not parent.exists():
+        raise InputError(f"{where}: the directory {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise InputError(f"{where}: {str(parent)!r} is not a directory")
+    if out.is_dir():
+        raise InputError(f"{where}: {str(out)!r} is a directory")
+    if out.exists() and not force:
+        raise InputError(f"{where}: the file exists; give --force to overwrite it")
+
+
+def _write_mode(mech: Mechanism, result: AssemblyModes, n: int, out: Path, kinds: list[str | None]) -> None:
+    """Write mode N (1-based) as a mechanism file and check that it reads back as that pose."""
+    count = len(result)
+    if not 1 <= n <= count:
+        raise InputError(f"--write {n}: expected a mode from 1 to {count} (there are {count} at these inputs)")
+    data = mechanism_as_dict(mode_mechanism(mech, result, n - 1))
+    where = ", ".join(f"{k} = {math.degrees(v):.9g} deg" for k, v in result.values.items())
+    note = (f"This file's pose is assembly mode {n} of {count} ({result.method}) of {mech.name or 'the mechanism'} "
+            f"with {where} from the pose of the file it was found from.")
+    data["description"] = f"{mech.description.rstrip()}\n\n{note}" if mech.description else note
+    text = dump_text(data, out.suffix)
+    try:
+        out.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"--write {n} {str(out)!r}: cannot write: {exc.strerror or exc}") from None
+    written = load_file(out)
+    if np.max(np.abs(written.axes - result.axes[n - 1])) > 1e-12:  # pragma: no cover (repr round-trips)
+        raise InputError(f"--write {n} {str(out)!r}: the file written does not read back as mode {n}")

@@ -4,7 +4,8 @@
 (:func:`~spherikin.position.dyad_plan`, exact), otherwise rounds of random starts over
 the free tree angles, each through Levenberg-Marquardt on the full closure residual and
 a Gauss-Newton polish, modes de-duplicated by their joint axes; rounds continue until
-three rounds in a row find nothing new.
+three rounds in a row find nothing new. :func:`mode_mechanism` makes one mode the pose
+of a mechanism (to write it as a file).
 """
 
 from __future__ import annotations
@@ -234,3 +235,44 @@ def assembly_modes(mech: Mechanism, values: Mapping[str, float], *, tol: float =
     (2, 4, 3)
     """
     return find_assembly_modes(mech, values, method=method, tol=tol, seed=seed, mark_branch=False).axes
+
+
+def mode_mechanism(mech: Mechanism, modes: AssemblyModes, index: int) -> Mechanism:
+    """The mechanism at one of its assembly modes: that mode becomes its pose.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism the modes were found for.
+    modes : AssemblyModes
+        From :func:`find_assembly_modes`.
+    index : int
+        Which mode, 0-based as in ``modes.axes`` (``modes.branch`` counts the same way).
+
+    Returns
+    -------
+    Mechanism
+        The same links, joints, inputs and output, its joint axes those of the mode;
+        :func:`spherikin.spec.mechanism_as_dict` of it is the mode's mechanism file.
+
+    Raises
+    ------
+    InputError
+        If `index` is not a mode's index.
+
+    Examples
+    --------
+    >>> from spherikin.spec import load_mechanism
+    >>> mech = load_mechanism("four-bar")
+    >>> modes = find_assembly_modes(mech, {"A": 0.3})
+    >>> bool(np.allclose(mode_mechanism(mech, modes, 1).axes, modes.axes[1], rtol=0, atol=1e-15))
+    True
+    """
+    count = len(modes)
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < count:
+        raise InputError(f"expected a mode from 0 to {count - 1}" if count else "there is no assembly mode",
+                         "index", value=index)
+    if modes.axes.shape[1:] != mech.axes.shape:
+        raise InputError(f"the modes have {modes.axes.shape[1]} joint axes, the mechanism {len(mech.joints)} joints",
+                         "modes")
+    return mech.with_axes(modes.axes[int(index)])
