@@ -107,3 +107,8 @@ def _rebuild_input_error(cls: type[InputError], reason: str, argument: str | Non
 
 class AssemblyError(SpherikinError):
     """The mechanism cannot be assembled for the requested inputs."""
+
+
+class SpecWarning(UserWarning):
+    """A mechanism file is valid but nearly degenerate (axes that coincide, a zero arc, an
+    axis far from unit length); the message names the joints (:mod:`spherikin.checks`)."""

@@ -27,6 +27,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
 
+from .checks import warn_degenerate
 from .errors import SpecError
 from .model import Joint, Mechanism, Output, unit_tuple
 
@@ -194,9 +195,10 @@ def mechanism_from_dict(data: Any, source: str | None = None) -> Mechanism:
         The first problem found, with its field path.
     """
     try:
-        return _build(data)
+        mech = _build(data)
     except SpecError as exc:
         raise exc.with_source(source) if source else exc
+    return warn_degenerate(data, mech, source)  # SpecWarnings: near-degenerate input
 
 
 def _kind_of(value: Any) -> str:
