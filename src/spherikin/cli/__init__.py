@@ -7,12 +7,15 @@ cannot reach the requested inputs.
 from __future__ import annotations
 
 import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
 
 import click
 import typer
 from rich.markup import escape
 
-from ..errors import AssemblyError, SpherikinError
+from ..errors import AssemblyError, SpecWarning, SpherikinError
 from . import analyze as _analyze  # noqa: F401  (registers commands)
 from . import plot as _plot  # noqa: F401  (registers plot, report, new)
 from . import position as _position  # noqa: F401  (registers trace, modes)
@@ -26,7 +29,35 @@ EXIT_UNREACHABLE = 3
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Warnings (a :class:`~spherikin.errors.SpecWarning` for a nearly degenerate file, see
+    :mod:`spherikin.checks`) go to stderr as ``warning: ...``, each text once per run.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", SpecWarning)  # every one reaches the printer, which says it once
+        warnings.showwarning = _warning_printer()
+        return _main(argv)
+
+
+def _warning_printer() -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints ``warning: TEXT`` on stderr, each text once
+    (not Python's ``file:line: Category: text`` with the source line)."""
+    seen: set[str] = set()
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        text = str(message)
+        if not issubclass(category, SpecWarning):
+            text = f"{category.__name__}: {text}"
+        if text not in seen:
+            seen.add(text)
+            err_console.print(f"warning: {escape(text)}", highlight=False, soft_wrap=True)
+
+    return show
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         status = app(args=argv, prog_name="spherikin", standalone_mode=False)
         if isinstance(status, int) and status:  # e.g. 130: typer turns Ctrl-C into an exit status
