@@ -18,6 +18,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from .style import (
     GUIDE_COLOR,
+    IGC_NAME,
     JOINT_EDGE,
     KENNEDY_COLOR,
     POLE_COLOR,
@@ -30,6 +31,13 @@ from .style import (
 FIGSIZE = (9.0, 7.5)
 DPI = 110
 FORMATS = {".png", ".svg", ".pdf"}
+#: The sphere and plane views: the drawing and its labels keep left of DRAW_RIGHT and
+#: between LABELS_BOTTOM and LABELS_TOP (figure fractions; the badge and the title are
+#: above, the footnote below); the legend has the strip right of LEGEND_LEFT to itself.
+DRAW_RIGHT = 0.735
+LEGEND_LEFT = 0.75
+LABELS_BOTTOM = 0.05
+LABELS_TOP = 0.885
 
 
 def new_figure(figsize: tuple[float, float] = FIGSIZE) -> Figure:
@@ -85,9 +93,12 @@ def badge(fig: Figure, kind: str, text: str, x: float = 0.015, y: float = 0.975)
         fig.text(x, y - 0.055, text, ha="left", va="top", fontsize=9, color="#333333")
 
 
-def legend(fig: Figure, scene: Any, kennedy: bool, igc: bool = False) -> None:
-    """The legend of the sphere and plane views: links by the paper's numbers, pole and
-    joint markers, guides, the Kennedy circles where drawn, and the IGC where shown."""
+def legend(fig: Figure, scene: Any, kennedy: bool, igc: bool = False, arrows: bool = False) -> Any:
+    """The legend of the sphere and plane views, in its own strip right of the drawing.
+
+    Links by the paper's numbers, pole and joint markers, guides, the Kennedy circles
+    where drawn, the IGC (spelled out, once) where drawn or where arrows point to it.
+    """
     from matplotlib.lines import Line2D
 
     handles = []
@@ -105,6 +116,10 @@ def legend(fig: Figure, scene: Any, kennedy: bool, igc: bool = False) -> None:
     if kennedy and scene.kennedy:
         handles.append(Line2D([], [], color=KENNEDY_COLOR, lw=1.0, ls=":", label="Kennedy great circles"))
     if igc:
-        handles.append(Line2D([], [], color="#8090a0", lw=0.8, ls="--", label="IGC (x = 0)"))
-    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.74, 0.5), frameon=False, fontsize=9,
-               title="links (paper's numbers)", title_fontsize=9, alignment="left")
+        handles.append(Line2D([], [], color="#8090a0", lw=0.8, ls="--", label=f"{IGC_NAME},\nx = 0"))
+    if arrows:
+        handles.append(Line2D([], [], ls="", marker=r"$\rightarrow$", ms=11, color=POLE_COLOR,
+                              label=f"a point far out, or on the\n{IGC_NAME}"))
+    size = 9.0 if len(handles) <= 22 else max(6.0, 9.0 * 22 / len(handles))
+    return fig.legend(handles=handles, loc="center left", bbox_to_anchor=(LEGEND_LEFT, 0.5), frameon=False,
+                      fontsize=size, title="links (paper's numbers)", title_fontsize=size, alignment="left")

@@ -14,16 +14,26 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
 from .. import geometry
-from ._mpl import badge, legend, new_figure
-from .labels import Label, offset_label, place, point_boxes
+from ._mpl import DRAW_RIGHT, LABELS_TOP, badge, legend, new_figure
+from .labels import (
+    PendingLabel,
+    marker_box,
+    overlay_axes,
+    place_labels,
+    points_to_pixels,
+    wrap_joined,
+)
 from .scene import Scene, circle_points, joint_labels, pole_labels
 from .style import GUIDE_COLOR, JOINT_EDGE, KENNEDY_COLOR, POLE_COLOR, link_color
 
 #: Far points beyond this multiple of the typical radius are shown as border arrows.
 FAR_FACTOR = 4.0
 LONG = 1e4
+#: Marker sizes (diameters, points) of joints, primary and secondary poles and the point C.
+JOINT_MS, PRIMARY_MS, SECONDARY_MS, C_MS = 8.0, 4.5, 9.0, 10.0
 
 
 def _project(p: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -105,6 +115,16 @@ def _curve(ax, pts: np.ndarray, **kw) -> None:  # type: ignore[no-untyped-def]
     ax.plot(yz[:, 0], yz[:, 1], **kw)
 
 
+def _segment_points(a: tuple[np.ndarray, bool], b: tuple[np.ndarray, bool],
+                    box: tuple[float, float, float, float]) -> list[np.ndarray]:
+    """Candidate points of a link's number on one drawn segment: its visible part's middle first."""
+    clipped = _clip(a, b, box)
+    if clipped is None:
+        return []
+    p, q = clipped
+    return [p + t * (q - p) for t in (0.5, 0.38, 0.62, 0.28, 0.72, 0.2, 0.8)]
+
+
 def draw_plane_view(scene: Scene, kennedy: bool = False, fig: Figure | None = None) -> Figure:
     """Draw a scene on the reference plane x = 1.
 
@@ -118,23 +138,25 @@ def draw_plane_view(scene: Scene, kennedy: bool = False, fig: Figure | None = No
     Returns
     -------
     matplotlib.figure.Figure
+        The plane's axes first; the labels on an overlay axes (pixels) over them; pole
+        markers carry the gid "pole", joint markers "joint".
     """
     fig = fig or new_figure()
-    ax = fig.add_axes((0.07, 0.08, 0.64, 0.8))
+    ax = fig.add_axes((0.075, 0.085, DRAW_RIGHT - 0.085, LABELS_TOP - 0.085 - 0.01))
     joints = [(jm, _project(jm.point)) for jm in scene.joints]
     poles = [(pm, _project(pm.point)) for pm in scene.poles if pm.point is not None and pm.determined]
     ymin, ymax, zmin, zmax, far = _window([pr for _, pr in joints] + [pr for _, pr in poles])
+    window = (ymin, ymax, zmin, zmax)
     centre = np.array([(ymin + ymax) / 2, (zmin + zmax) / 2])
 
     ax.axhline(0.0, color="#b0b8c0", lw=0.8, zorder=0)
     ax.axvline(0.0, color="#b0b8c0", lw=0.8, zorder=0)
     ax.grid(True, color="#eeeeee", lw=0.6, zorder=0)
-    ax.plot([0], [0], marker="+", ms=10, color="#506070", zorder=1)
-    c_label = ax.annotate("C (1, 0, 0)", (0, 0), xytext=(-5, -12), ha="right", textcoords="offset points", fontsize=9,
-                          color="#506070")
-    placeable: list[Label] = []
-    fixed: list[Any] = []
-    marks: list[tuple[float, float]] = [(0.0, 0.0)]
+    ax.plot([0], [0], marker="+", ms=C_MS, color="#506070", zorder=1)
+    # (text, point in data coordinates, kind, style, candidate points of a link number)
+    pending: list[tuple[str, np.ndarray, str, dict[str, Any], list[np.ndarray]]] = []
+    pending.append(("C (1, 0, 0)", np.zeros(2), "note", {"fontsize": 9, "color": "#506070"}, []))
+    marks: list[tuple[np.ndarray, float]] = [(np.zeros(2), C_MS)]  # point and marker diameter (points)
 
     if kennedy:
         for circle in scene.kennedy:
@@ -155,71 +177,89 @@ def draw_plane_view(scene: Scene, kennedy: bool = False, fig: Figure | None = No
         for a, b in pairs:
             _segment(ax, a, b, color=color, lw=1.6 if link.frame else 3.2, ls=(0, (4, 3)) if link.frame else "-",
                      solid_capstyle="round", zorder=3)
-        clipped = [_clip(a, b, (ymin, ymax, zmin, zmax)) for a, b in pairs]
-        visible = [v for v in clipped if v is not None]
-        if visible:
-            p, q = max(visible, key=lambda v: float(np.linalg.norm(v[1] - v[0])))
-            mid = p + (0.3 if link.frame else 0.5) * (q - p)
-            fixed.append(ax.annotate(str(link.number), (float(mid[0]), float(mid[1])), ha="center", va="center", fontsize=9, color=color,
-                            fontweight="bold", zorder=6,
-                            bbox={"boxstyle": "circle,pad=0.15", "facecolor": "white", "edgecolor": color}))
+        # candidates on the longest visible segments first
+        segments = sorted((_segment_points(a, b, window) for a, b in pairs), key=lambda pts: -(
+            float(np.linalg.norm(pts[2] - pts[1])) if pts else 0.0))
+        along = [pt for k in range(7) for pts in segments if pts for pt in pts[k:k + 1]]
+        if along:
+            pending.append((str(link.number), along[0], "link", {
+                "fontsize": 9, "color": color, "fontweight": "bold",
+                "bbox": {"boxstyle": "circle,pad=0.15", "facecolor": "white", "edgecolor": color}}, along))
 
     arrows: list[tuple[np.ndarray, str, str]] = []
     for jm, (yz, inf) in joints:
         if inf or np.linalg.norm(yz) > far:
             arrows.append((yz / max(np.linalg.norm(yz), 1e-300), jm.name, JOINT_EDGE))
             continue
-        ax.plot([yz[0]], [yz[1]], ls="", marker="s" if jm.type == "slider" else "o", ms=8, mfc="white",
-                mec=JOINT_EDGE, mew=1.3, zorder=5)
+        ax.plot([yz[0]], [yz[1]], ls="", marker="s" if jm.type == "slider" else "o", ms=JOINT_MS, mfc="white",
+                mec=JOINT_EDGE, mew=1.3, zorder=5, gid="joint")
+        marks.append((yz, JOINT_MS + 1.3))
     for point, text in joint_labels(scene.joints):
         yz, inf = _project(point)
         if not inf and np.linalg.norm(yz) <= far:
-            placeable.append(offset_label(ax.annotate(
-                text, (float(yz[0]), float(yz[1])), xytext=(-9, -12), textcoords="offset points", fontsize=8,
-                style="italic", color="#333333", zorder=7), base=(6.0, 6.0)))
+            pending.append((wrap_joined(text, ", "), yz, "joint", {"fontsize": 8, "style": "italic",
+                                                                   "color": "#333333"}, []))
     for pm, (yz, inf) in poles:
         if inf or np.linalg.norm(yz) > far:
             arrows.append((yz / max(np.linalg.norm(yz), 1e-300), pm.label, POLE_COLOR))
             continue
         if pm.primary:
-            ax.plot([yz[0]], [yz[1]], ls="", marker="o", ms=4.5, color=POLE_COLOR, zorder=6)
+            ax.plot([yz[0]], [yz[1]], ls="", marker="o", ms=PRIMARY_MS, color=POLE_COLOR, zorder=6, gid="pole")
+            marks.append((yz, PRIMARY_MS))
         else:
-            ax.plot([yz[0]], [yz[1]], ls="", marker="o", ms=9, mfc="white", mec=POLE_COLOR, mew=1.8, zorder=6)
+            ax.plot([yz[0]], [yz[1]], ls="", marker="o", ms=SECONDARY_MS, mfc="white", mec=POLE_COLOR, mew=1.8,
+                    zorder=6, gid="pole")
+            marks.append((yz, SECONDARY_MS + 1.8))
     for point, text in pole_labels(scene.poles):
         yz, inf = _project(point)
         if not inf and np.linalg.norm(yz) <= far:
-            placeable.insert(0, offset_label(ax.annotate(
-                text, (float(yz[0]), float(yz[1])), xytext=(6, 5), textcoords="offset points", fontsize=9,
-                color=POLE_COLOR, fontweight="bold", zorder=7)))
+            pending.append((wrap_joined(text, " = "), yz, "pole", {"fontsize": 9, "color": POLE_COLOR,
+                                                                   "fontweight": "bold"}, []))
 
     half = np.array([(ymax - ymin) / 2, (zmax - zmin) / 2])
-    for direction, text, color in _merge_arrows(arrows):
+    merged = _merge_arrows(arrows)
+    arrow_ends: list[tuple[np.ndarray, np.ndarray]] = []
+    for direction, text, color in merged:
         # from the window's centre along `direction` to the border
         with np.errstate(divide="ignore"):
             t = np.min(np.where(np.abs(direction) > 1e-12, half / np.abs(direction), np.inf))
         tip = centre + 0.97 * t * direction
         tail = tip - 0.09 * half.max() * direction
         ax.annotate("", tip, xytext=tail, arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.6}, zorder=8)
-        ax.annotate(text, tail, xytext=(-6 * direction[0] * 3, -6 * direction[1] * 3), textcoords="offset points",
-                    ha="center", va="center", fontsize=8.5, color=color, fontweight="bold", zorder=8)
+        arrow_ends.append((tail, tip))
+        pending.append((wrap_joined(text, ", "), tail, "arrow", {"fontsize": 8.5, "color": color,
+                                                                "fontweight": "bold"}, []))
 
     ax.set_xlim(ymin, ymax)
     ax.set_ylim(zmin, zmax)
     ax.set_aspect("equal", adjustable="box")
-    fig.canvas.draw()  # fixes the axes' transform for measuring the labels
-    marks += [tuple(yz) for _, (yz, inf) in joints + poles if not inf and np.linalg.norm(yz) <= far]
-    placeable.append(offset_label(c_label, base=(5.0, 6.0)))
-    place(fig, placeable, fixed, point_boxes([tuple(ax.transData.transform(m)) for m in marks]))
     ax.set_xlabel("y / x")
     ax.set_ylabel("z / x")
-    legend(fig, scene, kennedy)
+    fig.canvas.draw()  # fixes the axes' box (equal aspect) and transform for placing the labels
+
+    def to_display(p: np.ndarray) -> tuple[float, float]:
+        d = ax.transData.transform((float(p[0]), float(p[1])))
+        return float(d[0]), float(d[1])
+
+    region = ax.get_window_extent()
+    overlay = overlay_axes(fig, region)
+    rank = {"link": 0, "pole": 1, "arrow": 2}
+    labels = [PendingLabel(text, to_display(p), style, kind, [to_display(q) for q in along])
+              for text, p, kind, style, along in sorted(pending, key=lambda e: rank.get(e[2], 3))]
+    boxes = [marker_box(to_display(p), points_to_pixels(fig, size)) for p, size in marks]
+    for tail, tip in arrow_ends:  # the arrows, as boxes for the labels to avoid
+        (x0, y0), (x1, y1) = to_display(tail), to_display(tip)
+        boxes.append(Bbox.from_extents(min(x0, x1) - 3, min(y0, y1) - 3, max(x0, x1) + 3, max(y0, y1) + 3))
+    place_labels(fig, overlay, labels, boxes, region)
+
+    legend(fig, scene, kennedy, arrows=bool(merged))
     badge(fig, scene.type, scene.badge_text())
     title = scene.title
     if scene.inputs:
         title += "   " + ", ".join(f"{k} = {v:+.1f}°" for k, v in scene.inputs.items())
     fig.text(0.5, 0.975, title, ha="center", va="top", fontsize=13)
-    fig.text(0.39, 0.015, "reference plane x = 1 (central projection of the positive hemisphere); "
-             "arrows: points at infinity or far out, in their direction", ha="center", va="bottom", fontsize=8,
+    fig.text(DRAW_RIGHT / 2, 0.012, "reference plane x = 1 (central projection of the positive hemisphere); "
+             "arrows: points at infinity or far out, in their direction", ha="center", va="bottom", fontsize=7.5,
              color="#666666")
     return fig
 

@@ -196,17 +196,17 @@ class Scene:
         return [f"{k} {name}" for k, name in enumerate(self.link_names)]
 
     def badge_text(self) -> str:
-        """The line under the badge: conditions that hold, the ratio, and the paper's type
-        where it differs (with the analysis's note)."""
-        parts = []
+        """The line under the badge: the type and the paper's conditions in the words of
+        ``spherikin analyze`` (:func:`~spherikin.kinematics.singularity.type_summary`: where
+        they differ it says which one the type is), the conditions that hold, the ratio."""
+        if self.singularity is None:
+            return ""
+        parts = [self.singularity.summary()]
         conds = self.conditions
         if conds:
             parts.append("conditions " + ", ".join(str(c) for c in conds))
         if self.ratio is not None:
             parts.append(f"ratio {self.ratio:.4g}")
-        paper = None if self.singularity is None else self.singularity.paper_type
-        if paper and paper != self.type and self.type != "n/a":
-            parts.append(f"paper's conditions: {paper}")
         return " · ".join(parts)
 
     def status_text(self) -> str:

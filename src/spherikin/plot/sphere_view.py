@@ -13,10 +13,18 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 from mpl_toolkits.mplot3d import proj3d
 
-from ._mpl import badge, legend, new_figure
-from .labels import Label, offset_label, place, point_boxes
+from ._mpl import DRAW_RIGHT, LABELS_BOTTOM, LABELS_TOP, badge, legend, new_figure
+from .labels import (
+    PendingLabel,
+    marker_box,
+    overlay_axes,
+    place_labels,
+    points_to_pixels,
+    wrap_joined,
+)
 from .scene import Scene, arc_points, circle_points, joint_labels, pole_labels, visible_end
 from .style import (
     GUIDE_COLOR,
@@ -28,6 +36,8 @@ from .style import (
 )
 
 BACK_ALPHA = 0.25
+#: Marker areas (points squared) of joints, primary and secondary poles and the point C.
+JOINT_SIZE, PRIMARY_SIZE, SECONDARY_SIZE, C_SIZE = 46.0, 22.0, 70.0, 60.0
 Z_BACK, Z_SPHERE, Z_FRONT, Z_MARK, Z_TEXT = 1, 3, 5, 8, 10
 
 
@@ -80,30 +90,32 @@ def _sphere(ax, view: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
     _curve(ax, igc, view, color="#8090a0", lw=0.8, ls=(0, (6, 4)), back_alpha=0.4)
     c = np.array([1.0, 0.0, 0.0])
     front = float(c @ view) >= 0
-    ax.scatter([1.0], [0.0], [0.0], marker="+", s=60, color="#506070", alpha=1.0 if front else 0.35,
+    ax.scatter([1.0], [0.0], [0.0], marker="+", s=C_SIZE, color="#506070", alpha=1.0 if front else 0.35,
                zorder=Z_MARK if front else Z_BACK, depthshade=False)
     return c
 
 
-def _point(ax, p: np.ndarray, view: np.ndarray, **kw) -> bool:  # type: ignore[no-untyped-def]
+def _point(ax, p: np.ndarray, view: np.ndarray, size: float, gid: str, **kw) -> bool:  # type: ignore[no-untyped-def]
     front = float(p @ view) >= -1e-9
     alpha = kw.pop("alpha", 1.0)
-    ax.scatter([p[0]], [p[1]], [p[2]], alpha=alpha if front else alpha * 0.35,
+    ax.scatter([p[0]], [p[1]], [p[2]], s=size, alpha=alpha if front else alpha * 0.35, gid=gid,
                zorder=Z_MARK if front else Z_BACK + 1, depthshade=False, **kw)
     return front
 
 
-def _label(pending: list, p: np.ndarray, text: str, view: np.ndarray, kind: str, **kw) -> None:  # type: ignore[type-arg]
+def _label(pending: list, p: np.ndarray, text: str, view: np.ndarray, kind: str,  # type: ignore[type-arg]
+           along: list[np.ndarray] | None = None, **kw) -> None:
     """Queue a label at point p; they are placed together at the end (:func:`_place_labels`)."""
     front = float(p @ view) >= -1e-9
-    pending.append((np.asarray(p, dtype=float), text, kind, dict(kw, alpha=1.0 if front else 0.4)))
+    pending.append((np.asarray(p, dtype=float), text, kind, dict(kw, alpha=1.0 if front else 0.45), along or []))
 
 
-def _place_labels(fig: Figure, ax: Any, pending: list, marks: list[np.ndarray]) -> None:  # type: ignore[type-arg]
-    """Draw the queued labels on a transparent overlay in pixels, none covering another.
+def _place_labels(fig: Figure, ax: Any, pending: list, marks: list[tuple[np.ndarray, float]]) -> None:  # type: ignore[type-arg]
+    """Draw the queued labels on an overlay in pixels (:mod:`spherikin.plot.labels`).
 
-    The 3-D axes are drawn once to fix their projection; each label's point is then
-    projected to the canvas (public ``proj3d.proj_transform`` and ``transData``).
+    The 3-D axes are drawn once to fix their projection; each label's point, a link
+    number's candidate points and the markers are then projected to the canvas (public
+    ``proj3d.proj_transform`` and ``transData``).
     """
     fig.canvas.draw()
     proj = ax.get_proj()
@@ -114,25 +126,26 @@ def _place_labels(fig: Figure, ax: Any, pending: list, marks: list[np.ndarray]) 
         return float(d[0]), float(d[1])
 
     width, height = fig.canvas.get_width_height()
-    overlay = fig.add_axes((0.0, 0.0, 1.0, 1.0))
-    overlay.set_xlim(0, width)
-    overlay.set_ylim(0, height)
-    overlay.set_axis_off()
-    overlay.set_zorder(ax.get_zorder() + 1)
-    fixed: list[Any] = []
-    placeable: list[Label] = []
-    for p, text, kind, kw in pending:
-        xy = to_display(p)
-        if kind == "link":
-            fixed.append(overlay.annotate(text, xy, ha="center", va="center", **kw))
-        else:
-            ann = overlay.annotate(text, xy, xytext=(6, 5), textcoords="offset points", **kw)
-            label = offset_label(ann, base=(6.0, 5.0) if kind == "pole" else (5.0, 5.0))
-            if kind == "pole":
-                placeable.insert(0, label)
-            else:
-                placeable.append(label)
-    place(fig, placeable, fixed, point_boxes([to_display(m) for m in marks]))
+    region = Bbox.from_extents(0.005 * width, LABELS_BOTTOM * height, DRAW_RIGHT * width, LABELS_TOP * height)
+    overlay = overlay_axes(fig, region)
+    labels = [PendingLabel(text, to_display(p), kw, kind, [to_display(q) for q in along])
+              for p, text, kind, kw, along in pending]
+    # link numbers first, then poles, then the rest
+    rank = {"link": 0, "pole": 1}
+    labels.sort(key=lambda lab: rank.get(lab.kind, 2))
+    boxes = [marker_box(to_display(p), points_to_pixels(fig, size)) for p, size in marks]
+    place_labels(fig, overlay, labels, boxes, region)
+
+
+def _along(verts: np.ndarray, pairs: list[tuple[np.ndarray, np.ndarray]], view: np.ndarray) -> list[np.ndarray]:
+    """Candidate points of a link's number on its arcs: middles first, front side first."""
+    out: list[np.ndarray] = []
+    for t in (0.5, 0.38, 0.62, 0.28, 0.72, 0.2, 0.8):
+        for p, q in sorted(pairs, key=lambda pq: -float(np.arccos(np.clip(pq[0] @ pq[1], -1, 1)))):
+            pts = arc_points(p, q, 101)
+            out.append(pts[round(t * 100)])
+    front = [p for p in out if float(p @ view) >= 0]
+    return front + [p for p in out if float(p @ view) < 0]
 
 
 def draw_sphere_view(scene: Scene, kennedy: bool = False, fig: Figure | None = None) -> Figure:
@@ -149,9 +162,11 @@ def draw_sphere_view(scene: Scene, kennedy: bool = False, fig: Figure | None = N
     Returns
     -------
     matplotlib.figure.Figure
+        The 3-D axes first; the labels on an overlay axes (pixels); pole markers carry
+        the gid "pole", joint markers "joint".
     """
     fig = fig or new_figure()
-    ax: Any = fig.add_axes((0.0, 0.0, 0.74, 0.9), projection="3d")
+    ax: Any = fig.add_axes((0.0, LABELS_BOTTOM, DRAW_RIGHT, LABELS_TOP - LABELS_BOTTOM), projection="3d")
     ax.computed_zorder = False
     view = scene.view
     elev = float(np.degrees(np.arcsin(np.clip(view[2], -1, 1))))
@@ -161,13 +176,14 @@ def draw_sphere_view(scene: Scene, kennedy: bool = False, fig: Figure | None = N
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)
     ax.set_zlim(-1, 1)
-    ax.set_box_aspect((1, 1, 1), zoom=1.35)
+    ax.set_box_aspect((1, 1, 1), zoom=1.42)
     ax.set_axis_off()
 
     pending: list = []  # type: ignore[type-arg]
-    marks: list[np.ndarray] = []
+    marks: list[tuple[np.ndarray, float]] = []  # point and marker diameter (points)
     c_point = _sphere(ax, view)
-    _label(pending, c_point, "C (1, 0, 0)", view, "joint", fontsize=7, color="#506070")
+    marks.append((c_point, float(np.sqrt(C_SIZE))))
+    _label(pending, c_point, "C (1, 0, 0)", view, "note", fontsize=7, color="#506070")
 
     if kennedy:
         for circle in scene.kennedy:
@@ -191,31 +207,33 @@ def draw_sphere_view(scene: Scene, kennedy: bool = False, fig: Figure | None = N
             pts = arc_points(p, q, 64)
             _curve(ax, pts, view, color=color, lw=1.6 if link.frame else 3.2,
                    ls=(0, (4, 3)) if link.frame else "-", solid_capstyle="round")
-        mid = verts.mean(axis=0)
-        if np.linalg.norm(mid) > 1e-6:
-            mid = mid / np.linalg.norm(mid)
-            _label(pending, mid, str(link.number), view, "link", fontsize=9, color=color, fontweight="bold",
-                   bbox={"boxstyle": "circle,pad=0.15", "facecolor": "white", "edgecolor": color, "lw": 1.0})
+        along = _along(verts, pairs, view)
+        _label(pending, along[0], str(link.number), view, "link", along=along, fontsize=9, color=color,
+               fontweight="bold",
+               bbox={"boxstyle": "circle,pad=0.15", "facecolor": "white", "edgecolor": color, "lw": 1.0})
 
     for joint in scene.joints:
         marker = "s" if joint.type == "slider" else "o"
-        _point(ax, joint.point, view, marker=marker, s=46, facecolor="white", edgecolor=JOINT_EDGE, linewidths=1.3)
-        marks.append(joint.point)
+        _point(ax, joint.point, view, JOINT_SIZE, "joint", marker=marker, facecolor="white", edgecolor=JOINT_EDGE,
+               linewidths=1.3)
+        marks.append((joint.point, float(np.sqrt(JOINT_SIZE)) + 1.3))
     for point, text in joint_labels(scene.joints):
-        _label(pending, point, text, view, "joint", fontsize=8, color="#333333", style="italic")
+        _label(pending, point, wrap_joined(text, ", "), view, "joint", fontsize=8, color="#333333", style="italic")
 
     for pole in scene.poles:
         if pole.point is None or not pole.determined:
             continue
         p = visible_end(pole.point, view)
         if pole.primary:
-            _point(ax, p, view, marker="o", s=22, color=POLE_COLOR)
+            _point(ax, p, view, PRIMARY_SIZE, "pole", marker="o", color=POLE_COLOR)
+            marks.append((p, float(np.sqrt(PRIMARY_SIZE))))
         else:
-            _point(ax, p, view, marker="o", s=70, facecolor="white", edgecolor=POLE_COLOR, linewidths=1.8)
-        marks.append(p)
+            _point(ax, p, view, SECONDARY_SIZE, "pole", marker="o", facecolor="white", edgecolor=POLE_COLOR,
+                   linewidths=1.8)
+            marks.append((p, float(np.sqrt(SECONDARY_SIZE)) + 1.8))
     for point, text in pole_labels(scene.poles):
-        _label(pending, visible_end(point, view), text, view, "pole", fontsize=9, color=POLE_COLOR,
-               fontweight="bold")
+        _label(pending, visible_end(point, view), wrap_joined(text, " = "), view, "pole", fontsize=9,
+               color=POLE_COLOR, fontweight="bold")
     _place_labels(fig, ax, pending, marks)
 
     legend(fig, scene, kennedy, igc=True)
@@ -224,6 +242,6 @@ def draw_sphere_view(scene: Scene, kennedy: bool = False, fig: Figure | None = N
     if scene.inputs:
         title += "   " + ", ".join(f"{k} = {v:+.1f}°" for k, v in scene.inputs.items())
     fig.text(0.5, 0.975, title, ha="center", va="top", fontsize=13)
-    fig.text(0.37, 0.02, "sphere view: far side faint; poles at the visible end of their axis",
+    fig.text(DRAW_RIGHT / 2, 0.015, "sphere view: far side faint; poles at the visible end of their axis",
              ha="center", va="bottom", fontsize=8, color="#666666")
     return fig

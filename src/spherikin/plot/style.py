@@ -13,6 +13,8 @@ JOINT_EDGE = "#222222"
 KENNEDY_COLOR = "#7a7a7a"
 GUIDE_COLOR = "#333333"
 SPHERE_COLOR = "#b8c4d0"
+#: The infinity great circle x = 0 (docs/method.md), spelled out.
+IGC_NAME = "IGC (infinity great circle)"
 
 #: Singularity type -> badge colour.
 TYPE_COLORS = {
