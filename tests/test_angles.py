@@ -223,3 +223,49 @@ def test_bad_points_are_refused() -> None:
         point_paths(mech, mech.axes, "coupling", np.array([1.0, 0, 0]))
     with pytest.raises(spherikin.InputError, match="non-zero"):
         point_paths(mech, mech.axes, "coupler", np.zeros(3))
+
+
+def test_cli_sweep_follows_points_and_plots_the_coupler_curves(tmp_path, capsys) -> None:
+    out = tmp_path / "s.nc"
+    assert main(["sweep", "four-bar", "--input", "A@0:360:2", "--trace-point", "coupler:1,0.2,0.3",
+                 "--out", str(out), "--no-progress"]) == 0
+    ds = spherikin.open_dataset(out)
+    mech = load_mechanism("four-bar")
+    p0 = np.array([1, 0.2, 0.3]) / np.linalg.norm([1, 0.2, 0.3])
+    np.testing.assert_allclose(ds["point_1"].attrs["at_file"], p0, atol=1e-15)
+    # the absolute range starts at the absolute angle 0: the offsets are shifted by the file's 30 degrees
+    assert ds["A"].values[0] == pytest.approx(-ds["angle_A"].attrs["at_file"], abs=1e-9)
+    np.testing.assert_allclose(ds["angle_A"].values, np.degrees(wrap(np.radians(ds["A"].values + 30.0))), atol=1e-7)
+    traced = spherikin.trace(mech, {"A": np.radians(ds["A"].values)}, points=[("coupler", p0)])
+    np.testing.assert_allclose(ds["point_1"].values, traced.points[0], atol=1e-9)
+    png = tmp_path / "c.png"
+    assert main(["plot", str(out), "--view", "coupler", "--out", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["plot", str(out), "--view", "plane", "--out", str(png)]) == 2
+    assert "--view coupler" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("item,words", [("coupling:1,0,0", "no link 'coupling'"), ("coupler:1,0", "LINK:X,Y,Z"),
+                                        ("coupler:0,0,0", "non-zero"), ("coupler:a,b,c", "numbers")])
+def test_cli_bad_trace_points_exit_2(item: str, words: str, tmp_path, capsys) -> None:
+    for argv in (["trace", "four-bar", "--input", "A=0:90:30"],
+                 ["sweep", "four-bar", "--input", "A=0:90:30", "--out", str(tmp_path / "x.nc"), "--no-progress"]):
+        assert main([*argv, "--trace-point", item]) == 2
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_cli_trace_json_has_angles_and_points(capsys) -> None:
+    assert main(["trace", "four-bar", "--input", "A@40:100:30", "--trace-point", "rocker:1,0.5,0", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    absolute = [s["angles"]["A"]["absolute"] for s in data["steps"]]
+    np.testing.assert_allclose(absolute, [40, 70, 100], atol=1e-7)
+    mech = load_mechanism("four-bar")
+    d = np.asarray(mech.joints[mech.joint_index["D"]].axis)
+    p0 = np.array([1, 0.5, 0]) / np.linalg.norm([1, 0.5, 0])
+    for s in data["steps"]:
+        # a point of the rocker turns about D: its arc to D stays
+        assert np.asarray(s["points"][0]) @ d == pytest.approx(p0 @ d, abs=1e-12)
+        assert s["output_angle"] is not None and set(s["transmission"]) == {"B", "C"}

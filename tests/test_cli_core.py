@@ -179,7 +179,7 @@ def test_list_and_show(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["A"], r"--input 'A': expected NAME=DEG, e\.g\. --input A=30"),
+        (["A"], r"--input 'A': expected NAME=DEG .*, e\.g\. --input A=30"),
         (["=30"], r"--input '=30': expected NAME=DEG"),
         (["A:30"], r"--input 'A:30': expected NAME=DEG"),
         (["Z=30"], r"--input 'Z=30': 'Z' is not an input joint; inputs are A"),

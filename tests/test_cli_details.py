@@ -140,7 +140,14 @@ def _check_against_the_library(obj: dict[str, Any], mech_ref: str, path_deg: dic
     assert obj["count"] == len(result) == len(obj["steps"])
     assert obj["assembled"] == int(result.reached.sum())
     for k, step in enumerate(obj["steps"]):
-        assert set(step) == {"step", "inputs_deg", "assembled", "ratio", "type", "error"}
+        extra = {"output_angle"} if len(mech.inputs) == 1 and mech.output.point is None else set()
+        assert set(step) == {"step", "inputs_deg", "assembled", "ratio", "type", "error", "angles",
+                             "transmission"} | extra
+        assert expected.angles is not None
+        for j, name in enumerate(expected.angles.joints):
+            value = float(expected.angles.absolute[k, j])
+            got = step["angles"][name]["absolute"]
+            assert (got is None) if not math.isfinite(value) else got == pytest.approx(math.degrees(value), abs=1e-9)
         assert step["step"] == k
         assert set(step["inputs_deg"]) == set(mech.inputs)
         for name in mech.inputs:

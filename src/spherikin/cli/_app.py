@@ -167,6 +167,37 @@ def with_absolute(items: list[str] | None, absolute: list[str] | None, option: s
     return out
 
 
+TRACE_POINT_HELP = ("LINK:X,Y,Z: follow the point X,Y,Z (frame coordinates at the file's pose, any length) "
+                    "fixed to LINK: its path on the sphere, the coupler curve. Repeatable.")
+
+
+def parse_trace_points(items: list[str] | None, mech: Mechanism,
+                       option: str = "--trace-point") -> list[tuple[str, tuple[float, float, float]]]:
+    """Parse ``LINK:X,Y,Z`` items: a link of `mech` and a finite, non-zero 3-vector.
+
+    Raises
+    ------
+    InputError
+    """
+    out: list[tuple[str, tuple[float, float, float]]] = []
+    for item in items or []:
+        link, sep, rest = item.rpartition(":")
+        parts = rest.split(",")
+        if not sep or not link or len(parts) != 3:
+            raise InputError(f"{option} {item!r}: expected LINK:X,Y,Z, e.g. {option} {mech.links[-1]}:1,0.2,0.1")
+        if link not in mech.link_index:
+            raise InputError(f"{option} {item!r}: no link {link!r}; links are {', '.join(mech.links)}")
+        try:
+            x, y, z = (float(p) for p in parts)
+        except ValueError:
+            raise InputError(f"{option} {item!r}: X, Y and Z must be numbers") from None
+        n = math.hypot(x, y, z)
+        if not all(math.isfinite(c) for c in (x, y, z)) or not n > 1e-12 or not math.isfinite(n):
+            raise InputError(f"{option} {item!r}: expected a finite, non-zero direction")
+        out.append((link, (x / n, y / n, z / n)))
+    return out
+
+
 def _absolute_offset(item: str, mech: Mechanism, name: str, degrees: float, option: str) -> float:
     """The offset (degrees, in (-180, 180]) that puts input `name` at the absolute angle `degrees`."""
     from ..kinematics.angles import absolute_at_file, wrap

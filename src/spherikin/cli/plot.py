@@ -33,7 +33,9 @@ def plot_command(
     input: Annotated[
         list[str] | None, typer.Option("--input", "-i", help="NAME=DEG: turn input joint NAME by DEG degrees.")
     ] = None,
-    view: Annotated[str, typer.Option(help="sphere (the reference sphere) or plane (the reference plane x = 1).")] = "sphere",
+    view: Annotated[str, typer.Option(help=(
+        "sphere (the reference sphere) or plane (the reference plane x = 1); for a sweep dataset that followed "
+        "points (--trace-point), coupler draws their curves on both."))] = "sphere",
     kennedy: Annotated[bool, typer.Option("--kennedy", help="Draw the Kennedy great circles through the poles.")] = False,
     measure: Annotated[
         str | None, typer.Option(help="Map of a dataset: the condition whose measure shades it (default: the smallest).")
@@ -51,7 +53,10 @@ def plot_command(
             raise InputError("--input and --submechanism are for a mechanism, not for a dataset (.nc)")
         plot = _plot_package()
         try:
-            path = plot.write_dataset_figure(mech, out, measure=measure)
+            if view not in ("sphere", "coupler"):
+                raise InputError(f"--view {view!r}: a dataset (.nc) is drawn as its sweep or map figure, or with "
+                                 "--view coupler as the coupler curves of its --trace-point points")
+            path = plot.write_dataset_figure(mech, out, measure=measure, view=view if view == "coupler" else None)
         except InputError as exc:
             if exc.argument != "data":
                 raise

@@ -20,12 +20,14 @@ from rich.table import Table
 from ..analysis import PathAnalysis, analyze_path, analyze_pose
 from ..errors import InputError, SpherikinError
 from ..families import dump_text
+from ..kinematics.angles import PoseAngles, link_rotations
 from ..model import Mechanism
 from ..position import AssemblyModes, PathResult, find_assembly_modes, trace_path
 from ..position.modes import mode_mechanism
 from ..spec import load_file, mechanism_as_dict
 from ._app import (
     MECH_HELP,
+    TRACE_POINT_HELP,
     app,
     check_tol,
     console,
@@ -33,7 +35,10 @@ from ._app import (
     load,
     parse_input_ranges,
     parse_input_values,
+    parse_trace_points,
     print_json,
+    split_input,
+    with_absolute,
 )
 
 #: Paths with at least this many steps show a progress bar.
@@ -70,8 +75,8 @@ def build_path(items: list[str] | None, mech: Mechanism) -> dict[str, np.ndarray
     InputError
     """
     items = items or []
-    ranges = [i for i in items if ":" in i.partition("=")[2]]
-    held = [i for i in items if ":" not in i.partition("=")[2]]
+    ranges = [i for i in items if ":" in split_input(i)[2]]
+    held = [i for i in items if ":" not in split_input(i)[2]]
     if not ranges:
         raise InputError(
             f"--input: trace needs at least one NAME=START:STOP:STEP in degrees, e.g. --input {mech.inputs[0]}=0:360:5"
@@ -94,10 +99,12 @@ def build_path(items: list[str] | None, mech: Mechanism) -> dict[str, np.ndarray
 
 
 def _progress(total: int) -> Progress:
+    """The bars of ``trace``: they count the path's poses (its steps)."""
     return Progress(
         TextColumn("{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
+        TextColumn("poses"),
         TimeRemainingColumn(),
         console=err_console,
         transient=True,
@@ -130,23 +137,32 @@ def trace_command(
         typer.Option(
             "--input",
             "-i",
-            help="NAME=START:STOP:STEP (degrees): sweep input NAME from the file's pose; NAME=DEG holds it. "
+            help="NAME=START:STOP:STEP (degrees): sweep input NAME from the file's pose; NAME=DEG holds it; "
+            "NAME@... gives absolute joint angles instead of offsets. "
             "Several ranges move together and need the same number of steps.",
         ),
     ] = None,
+    input_absolute: Annotated[list[str] | None, typer.Option(
+        "--input-absolute", help="NAME=START:STOP:STEP or NAME=DEG as absolute joint angles (as --input NAME@...).")
+    ] = None,
+    trace_point: Annotated[list[str] | None, typer.Option("--trace-point", help=TRACE_POINT_HELP)] = None,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the path as CSV to this file.")] = None,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     json_out: Annotated[bool, typer.Option("--json", help=(
         "Print one JSON object instead of the table: name, inputs, count, assembled (how many "
         "steps), steps (per step: step, inputs_deg (offsets from the file's pose), assembled, "
-        "ratio, type (singularity type), error (why the analysis failed)), dead_centres (kind, "
+        "ratio, type (singularity type), error (why the analysis failed), angles (absolute, offset), "
+        "output_angle, transmission, points), dead_centres (kind, "
         "inputs_deg, sigma_min, first_step) and failures (the steps not assembled, grouped: "
         "cause, steps)."))] = False,
 ) -> None:
     """Follow a path of inputs on the branch of the file's pose: assembled or not, ratio and
     singularity type per step; stops at input dead centres instead of changing branch."""
     mechanism = load(mech)
-    path = build_path(input, mechanism)
+    path = build_path(with_absolute(input, input_absolute), mechanism)
+    points = parse_trace_points(trace_point, mechanism)
+    for link, _ in points:
+        link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
     check_tol(tol)
     n = len(next(iter(path.values())))
     with _progress(n) as progress:
@@ -154,7 +170,7 @@ def trace_command(
         result = trace_path(mechanism, path, progress=lambda done, total: progress.update(tracing, completed=done))
         analysing = progress.add_task("analysing", total=n)
         steps = analyze_path(mechanism, result, tol=tol,
-                             progress=lambda done, total: progress.update(analysing, completed=done))
+                             progress=lambda done, total: progress.update(analysing, completed=done), points=points)
     if json_out:
         if out is not None:
             _write_csv(out, mechanism, steps)
@@ -191,7 +207,8 @@ def trace_json(mech: Mechanism, steps: PathAnalysis) -> dict[str, Any]:
              "assembled": bool(result.reached[k]),
              "ratio": steps.ratio[k],
              "type": steps.type[k],
-             "error": steps.error[k]}
+             "error": steps.error[k],
+             **_step_angles(mech, steps, k)}
             for k in range(len(result))
         ],
         "dead_centres": [
@@ -205,24 +222,54 @@ def trace_json(mech: Mechanism, steps: PathAnalysis) -> dict[str, Any]:
     }
 
 
+def _step_angles(mech: Mechanism, steps: PathAnalysis, k: int) -> dict[str, Any]:
+    """Step k's ``angles``, ``output_angle`` (one input), ``transmission`` and ``points``."""
+    out: dict[str, Any] = {}
+    a = steps.angles
+    if a is not None:
+        one = PoseAngles(a.joints, a.absolute[k], a.offset[k], None if a.output_angle is None else a.output_angle[k],
+                         {name: v[k] for name, v in a.transmission.items()}).as_dict()
+        out["angles"] = one["angles"]
+        if len(mech.inputs) == 1 and mech.output.point is None:
+            out["output_angle"] = one["output_angle"]
+        out["transmission"] = one["transmission"]
+    if steps.points:
+        out["points"] = [None if not np.all(np.isfinite(p[k])) else [float(c) for c in p[k]] for p in steps.points]
+    return out
+
+
+def _absolute_deg(steps: PathAnalysis, mech: Mechanism, name: str, k: int) -> str:
+    """The absolute angle of input `name` at step k, degrees, or a dash."""
+    a = steps.angles
+    if a is None:
+        return "—"
+    v = float(a.absolute[k, mech.joint_index[name]])
+    return f"{math.degrees(v) + 0.0:.4f}".replace("-0.0000", "0.0000") if math.isfinite(v) else "—"
+
+
 def _print_table(mech: Mechanism, steps: PathAnalysis) -> None:
     result = steps.path
     table = Table(title=f"{escape(mech.name or 'mechanism')}: path from the file's pose")
     table.add_column("step", justify="right")
     for name in mech.inputs:
-        table.add_column(f"{escape(name)} (deg)", justify="right")
+        table.add_column(f"{escape(name)} offset (deg)", justify="right")
+        table.add_column(f"{escape(name)} absolute (deg)", justify="right")
     table.add_column("assembled")
     table.add_column("ratio", justify="right")
+    psi = steps.angles.output_angle if steps.angles is not None and len(mech.inputs) == 1 else None
+    if psi is not None:
+        table.add_column("ψ (deg)", justify="right")
     table.add_column("singularity")
     for k in range(len(result)):
         ratio = steps.ratio[k]
-        table.add_row(
-            str(k),
-            *(_fmt_deg(float(result.values[name][k])) for name in mech.inputs),
-            "yes" if result.reached[k] else "[red]no[/red]",
-            "—" if ratio is None else f"{ratio:.9g}",
-            steps.type[k] or ("[red]error[/red]" if steps.error[k] else "—"),
-        )
+        cells = [str(k)]
+        for name in mech.inputs:
+            cells += [_fmt_deg(float(result.values[name][k])), _absolute_deg(steps, mech, name, k)]
+        cells += ["yes" if result.reached[k] else "[red]no[/red]", "—" if ratio is None else f"{ratio:.9g}"]
+        if psi is not None:
+            cells.append(f"{math.degrees(float(psi[k])):.6g}" if math.isfinite(float(psi[k])) else "—")
+        cells.append(steps.type[k] or ("[red]error[/red]" if steps.error[k] else "—"))
+        table.add_row(*cells)
     console.print(table)
 
 
@@ -247,6 +294,17 @@ def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
     header = ["step", *(f"{name}_deg" for name in mech.inputs), "assembled", "ratio", "singularity", "residual"]
     for j in mech.joints:
         header += [f"{j.name}_x", f"{j.name}_y", f"{j.name}_z"]
+    angles = steps.angles
+    extra: list[tuple[str, np.ndarray]] = []
+    if angles is not None:
+        extra += [(f"{name}_absolute_deg", angles.absolute[:, j]) for j, name in enumerate(angles.joints)]
+        extra += [(f"{name}_offset_deg", angles.offset[:, j]) for j, name in enumerate(angles.joints)]
+        if angles.output_angle is not None and len(mech.inputs) == 1:
+            extra.append(("output_angle_deg", angles.output_angle))
+        extra += [(f"transmission_{name}_deg", v) for name, v in angles.transmission.items()]
+    header += [name for name, _ in extra]
+    for i, p in enumerate(steps.points, start=1):
+        header += [f"point_{i}_x", f"point_{i}_y", f"point_{i}_z"]
     header.append("reason")
     try:
         handle = out.open("w", newline="", encoding="utf-8")
@@ -263,6 +321,10 @@ def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
                      steps.type[k] or "", f"{result.residual[k]:.3g}" if reached else ""]
             for jk in range(len(mech.joints)):
                 line += [f"{c:.15g}" for c in result.axes[k, jk]] if reached else ["", "", ""]
+            line += [f"{math.degrees(float(v[k])):.12g}" if reached and math.isfinite(float(v[k])) else ""
+                     for _, v in extra]
+            for p in steps.points:
+                line += [f"{c:.15g}" for c in p[k]] if reached else ["", "", ""]
             line.append(result.reasons[k])
             writer.writerow(line)
 

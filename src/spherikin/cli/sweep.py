@@ -16,9 +16,11 @@ from rich.table import Table
 from .. import designs as dz
 from .. import sweeps as sw
 from ..errors import InputError
+from ..kinematics.angles import link_rotations
 from ..model import Mechanism
 from ._app import (
     MECH_HELP,
+    TRACE_POINT_HELP,
     app,
     check_tol,
     console,
@@ -26,7 +28,9 @@ from ._app import (
     load,
     parse_input_ranges,
     parse_input_values,
+    parse_trace_points,
     print_json,
+    with_absolute,
 )
 
 _STAGES = {"poses": "poses and analysis", "locate": "locating singular poses", "curves": "tracing curves",
@@ -101,9 +105,13 @@ def _print_summary(summary: dict[str, Any], title: str, names: list[str]) -> Non
 
 
 def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str] | None, out: Path, resume: bool,
-                  tol: float, branch: int | None, chunk: int, curves: bool, json_out: bool, progress: bool) -> None:
+                  tol: float, branch: int | None, chunk: int, curves: bool, json_out: bool, progress: bool,
+                  absolute: list[str] | None = None, trace_point: list[str] | None = None) -> None:
     mechanism = load(mech)
-    ranges = _ranges(input, mechanism)
+    ranges = _ranges(with_absolute(input, absolute), mechanism)
+    points = parse_trace_points(trace_point, mechanism)
+    for link, _ in points:
+        link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
     want = 1 if kind == "sweep" else 2
     if len(ranges) != want:
         raise InputError(f"{kind}: expected {'one' if want == 1 else 'two'} --input NAME=START:STOP:STEP, "
@@ -112,7 +120,7 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
     if chunk < 1:
         raise InputError(f"expected a positive number of samples, got {chunk}", "chunk")
     held = _held(hold, mechanism)
-    spec = sw.spec_from_ranges(ranges, held, tol, branch)
+    spec = sw.spec_from_ranges(ranges, held, tol, branch, points)
     with _progress(progress and not json_out) as update:
         try:
             ds = sw.run(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update, curves=curves)
@@ -129,7 +137,9 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
     console.print(f"wrote {escape(str(out))}", highlight=False)
 
 
-_INPUT_HELP = "NAME=START:STOP:STEP in degrees (offsets from the file's pose; STOP included)."
+_INPUT_HELP = ("NAME=START:STOP:STEP in degrees (offsets from the file's pose; STOP included); "
+               "NAME@START:STOP:STEP for absolute joint angles.")
+_ABSOLUTE_HELP = "NAME=START:STOP:STEP as absolute joint angles (the same as --input NAME@START:STOP:STEP)."
 _HOLD_HELP = "NAME=DEG: hold another input at DEG degrees from the file's pose (default 0)."
 
 
@@ -137,7 +147,9 @@ _HOLD_HELP = "NAME=DEG: hold another input at DEG degrees from the file's pose (
 def sweep_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP)],
     input: Annotated[list[str] | None, typer.Option("--input", "-i", help=_INPUT_HELP)] = None,
+    input_absolute: Annotated[list[str] | None, typer.Option("--input-absolute", help=_ABSOLUTE_HELP)] = None,
     hold: Annotated[list[str] | None, typer.Option("--hold", help=_HOLD_HELP)] = None,
+    trace_point: Annotated[list[str] | None, typer.Option("--trace-point", help=TRACE_POINT_HELP)] = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="The NetCDF file to write.")] = Path("sweep.nc"),
     resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
@@ -148,14 +160,17 @@ def sweep_command(
 ) -> None:
     """Sweep one input: ratio, every measure and the type at each sample, and every singular pose crossed, located
     to 1e-12 rad. Unreachable samples are masked. Ctrl-C keeps what was computed; --resume completes it."""
-    _grid_command("sweep", mech, input, hold, out, resume, tol, branch, chunk, False, json_out, progress)
+    _grid_command("sweep", mech, input, hold, out, resume, tol, branch, chunk, False, json_out, progress,
+                  input_absolute, trace_point)
 
 
 @app.command("map")
 def map_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP)],
     input: Annotated[list[str] | None, typer.Option("--input", "-i", help=_INPUT_HELP + " Give two.")] = None,
+    input_absolute: Annotated[list[str] | None, typer.Option("--input-absolute", help=_ABSOLUTE_HELP)] = None,
     hold: Annotated[list[str] | None, typer.Option("--hold", help=_HOLD_HELP)] = None,
+    trace_point: Annotated[list[str] | None, typer.Option("--trace-point", help=TRACE_POINT_HELP)] = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="The NetCDF file to write.")] = Path("map.nc"),
     resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
@@ -167,7 +182,8 @@ def map_command(
 ) -> None:
     """Map two inputs (the others held): ratio, every measure and the type over the grid, and the type I and II
     curves traced by continuation. Unreachable regions are masked. Ctrl-C keeps what was computed."""
-    _grid_command("map", mech, input, hold, out, resume, tol, branch, chunk, curves, json_out, progress)
+    _grid_command("map", mech, input, hold, out, resume, tol, branch, chunk, curves, json_out, progress,
+                  input_absolute, trace_point)
 
 
 @app.command("design")

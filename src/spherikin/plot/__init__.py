@@ -150,7 +150,7 @@ def check_view(view: str) -> str:
     return view
 
 
-def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = None) -> Path:
+def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = None, view: str | None = None) -> Path:
     """Draw the map (2-D) or sweep (1-D) figure of a Dataset and write it (PNG, SVG, PDF by suffix).
 
     Parameters
@@ -161,6 +161,9 @@ def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = No
         The file to write (.png, .svg or .pdf).
     measure : str, optional
         The condition whose measure shades a map (default: the smallest).
+    view : {None, "coupler"}
+        ``"coupler"``: the coupler curves of a sweep that followed points
+        (:func:`spherikin.plot.coupler.coupler_figure`) instead of the sweep figure.
 
     Returns
     -------
@@ -178,6 +181,10 @@ def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = No
     check_format(out)
     if isinstance(dataset, (str, Path)):
         dataset = load_data(dataset)
+    if view == "coupler":
+        from .coupler import coupler_figure
+
+        return save(coupler_figure(dataset), out)
     return save(dataset_figure(dataset, measure=measure), out)
 
 

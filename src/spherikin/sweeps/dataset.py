@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ..backends import NOT_ASSEMBLED, measure_names
 from ..errors import InputError
-from ..kinematics.angles import angle_plan, pose_angles
+from ..kinematics.angles import angle_plan, pose_angles, wrap
 from ..kinematics.singularity import TYPE_NAMES
 from ..model import Mechanism
 from .grid import SweepSpec
@@ -226,8 +226,11 @@ def summarize(ds: Any) -> dict[str, Any]:
     -------
     dict
         ``samples``, ``computed``, ``assembled``, per type name the number of samples,
-        ``ratio_min``/``ratio_max``, per measure its minimum, ``singular`` (list of
-        dicts of the located poses), ``curves`` (number per type), ``complete``.
+        ``ratio_min``/``ratio_max``, per measure its minimum, ``output_angle_min``/``_max``
+        and ``transmission_<joint>_min``/``_max`` (degrees) where present, ``singular``
+        (list of dicts of the located poses: the inputs' offsets, ``absolute`` (the inputs'
+        absolute angles), ``type``, ``conditions``), ``curves`` (number per type),
+        ``complete``.
     """
     t = ds["type"].values
     comp = ds["computed"].values
@@ -246,12 +249,26 @@ def summarize(ds: Any) -> dict[str, Any]:
         if str(v).startswith("measure_"):
             m = ds[v].values
             out[str(v)] = float(np.nanmin(m)) if np.isfinite(m).any() else None
+    if "output_angle" in ds:
+        psi = ds["output_angle"].values
+        out["output_angle_min"] = float(np.nanmin(psi)) if np.isfinite(psi).any() else None
+        out["output_angle_max"] = float(np.nanmax(psi)) if np.isfinite(psi).any() else None
+    for v in ds.data_vars:
+        if str(v).startswith("transmission_"):
+            mu = ds[v].values
+            out[f"{v}_min"] = float(np.nanmin(mu)) if np.isfinite(mu).any() else None
+            out[f"{v}_max"] = float(np.nanmax(mu)) if np.isfinite(mu).any() else None
     inputs = str(ds.attrs.get("inputs", "")).split(",")
+    at_file = {n: float(ds[f"angle_{n}"].attrs.get("at_file", np.nan)) for n in inputs if f"angle_{n}" in ds}
     sing = []
     n_sing = ds.sizes.get("singular", 0)
     for k in range(n_sing):
+        offsets = {n: float(ds[f"singular_{n}"].values[k]) for n in inputs if f"singular_{n}" in ds}
+        absolute = {n: float(np.degrees(wrap(np.radians(v + at_file[n])))) for n, v in offsets.items()
+                    if math.isfinite(at_file.get(n, np.nan))}
         sing.append({
-            **{n: float(ds[f"singular_{n}"].values[k]) for n in inputs if f"singular_{n}" in ds},
+            **offsets,
+            "absolute": absolute,
             "type": str(ds["singular_type"].values[k]),
             "conditions": str(ds["singular_conditions"].values[k]),
         })
