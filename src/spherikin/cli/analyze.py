@@ -129,7 +129,8 @@ def print_angles(data: dict, result) -> None:  # type: ignore[no-untyped-def]
     mech = result.mechanism
     inputs = set(mech.inputs)
     trans = data.get("transmission", {})
-    table = Table(title="joint angles (degrees; absolute: between the joint's arcs, offset: turned from the file's pose)")
+    table = Table(title="joint angles (degrees)",
+                  caption="absolute: the angle between the joint's arcs; offset: turned from the file's pose")
     for col in ("joint", "absolute", "offset", "transmission"):
         table.add_column(col, justify="left" if col == "joint" else "right", no_wrap=True)
 

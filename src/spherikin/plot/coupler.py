@@ -84,6 +84,14 @@ def _plane_curve(ax: Any, pts: np.ndarray, **kw: Any) -> None:
         start = k
 
 
+def _joint_label(ax: Any, xy: np.ndarray, centre: np.ndarray, text: str) -> None:
+    """A joint's name beside its marker, pushed away from the mechanism's centre."""
+    d = xy - centre
+    d = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-9 else np.array([0.0, 1.0])
+    ax.annotate(text, xy=(float(xy[0]), float(xy[1])), xytext=(float(9 * d[0]), float(9 * d[1])),
+                textcoords="offset points", ha="center", va="center", fontsize=8, color="#39424c")
+
+
 def coupler_figure(ds: Any) -> Figure:
     """The coupler curves of a sweep Dataset with ``point_<k>`` variables.
 
@@ -128,13 +136,20 @@ def coupler_figure(ds: Any) -> Figure:
     for arc in links:
         _sphere_curve(ax_s, arc, view, right, up, color="#9aa5b1", lw=1.4)
         _plane_curve(ax_p, arc, color="#9aa5b1", lw=1.4)
+    centre_s = np.array([axes @ right, axes @ up]).mean(axis=1)
+    plane_pts = [to_reference_plane(u) for u in axes]
+    finite = [yz for yz, inf in plane_pts if not bool(inf)]
+    centre_p = np.mean(finite, axis=0) if finite else np.zeros(2)
     for j, joint in enumerate(mech.joints):
         u = axes[j]
         if u @ view >= 0:
-            ax_s.plot([u @ right], [u @ up], "o", ms=4, color="#5a6470")
-        yz, inf = to_reference_plane(u)
+            xy = np.array([u @ right, u @ up])
+            ax_s.plot([xy[0]], [xy[1]], "o", ms=4, color="#5a6470")
+            _joint_label(ax_s, xy, centre_s, joint.name)
+        yz, inf = plane_pts[j]
         if not bool(inf) and np.abs(yz).max() < PLANE_LIMIT:
             ax_p.plot([yz[0]], [yz[1]], "o", ms=4, color="#5a6470")
+            _joint_label(ax_p, np.asarray(yz), centre_p, joint.name)
     for k, name in enumerate(names):
         var = ds[name]
         pts = np.asarray(var.values, dtype=float).reshape(-1, 3)
