@@ -295,6 +295,7 @@ class _Stop(Exception):
 
 
 def _interrupt_after(n: int, exc: type[BaseException]):
+    """Raise once `n` samples are done (the progress counts samples, not chunks)."""
     def progress(stage: str, done: int, total: int) -> None:
         if stage == "poses" and done >= n:
             raise exc
@@ -312,7 +313,7 @@ def test_interrupted_sweep_keeps_results_and_resumes(tmp_path, exc):
     full, part = tmp_path / "full.nc", tmp_path / "part.nc"
     sw.run(mech, spec, full, chunk_points=50)
     with pytest.raises(exc):
-        sw.run(mech, spec, part, chunk_points=50, progress=_interrupt_after(3, exc))
+        sw.run(mech, spec, part, chunk_points=50, progress=_interrupt_after(150, exc))  # 3 chunks of 50 samples
     with xr.open_dataset(part) as ds:
         assert int(ds.attrs["complete"]) == 0
         assert int(ds["computed"].values.sum()) == 150
@@ -331,7 +332,7 @@ def test_interrupted_map_resumes_to_the_same_result(tmp_path):
     full, part = tmp_path / "full.nc", tmp_path / "part.nc"
     sw.run(mech, spec, full, chunk_points=26)
     with pytest.raises(KeyboardInterrupt):
-        sw.run(mech, spec, part, chunk_points=26, progress=_interrupt_after(2, KeyboardInterrupt))
+        sw.run(mech, spec, part, chunk_points=26, progress=_interrupt_after(52, KeyboardInterrupt))  # 2 chunks
     with xr.open_dataset(part) as ds:
         assert 0 < int(ds["computed"].values.sum()) < ds["computed"].size
     sw.run(mech, spec, part, chunk_points=26, resume=True)

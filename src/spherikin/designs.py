@@ -30,7 +30,7 @@ import math
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import product
+from itertools import pairwise, product
 from typing import Any
 
 import numpy as np
@@ -151,6 +151,69 @@ def design_axes(mech: Mechanism, parameters: Sequence[Parameter], values: Sequen
 
 
 RESULT_FIELDS = ("free_lower", "free_upper", "free_range", "full_turn", "singular_count", "lower_type", "upper_type")
+#: The widest free intervals anywhere in the swept range: of every singularity, and of
+#: type II ones only (variables with an ``input`` dimension).
+WIDEST_FIELDS = ("widest_free", "widest_free_ii")
+#: The singularity types that bound each of :data:`WIDEST_FIELDS` (III is I and II).
+WIDEST_TYPES = {"widest_free": ("I", "II", "III"), "widest_free_ii": ("II", "III")}
+
+
+def widest_free(theta: FloatArray, assembled: NDArray[np.bool_], singular: Sequence[tuple[float, str]],
+                periodic: bool = False) -> dict[str, float]:
+    """The widest intervals of a 1-D sweep free of singular poses (radians).
+
+    An interval is free where the mechanism is assembled throughout (between samples
+    that assemble, up to a singular pose located in the gap to a sample that does not:
+    the dead centre) and no singular pose of the counted types lies inside it.
+
+    Parameters
+    ----------
+    theta : ndarray, shape (n,)
+        The swept input's samples, radians, increasing.
+    assembled : ndarray of bool, shape (n,)
+    singular : sequence of (float, str)
+        The located singular poses: the swept input (radians) and the type ("I", "II"
+        or "III").
+    periodic : bool
+        The sweep is one full turn whose two ends are the same pose: an interval
+        through the ends counts as one.
+
+    Returns
+    -------
+    dict
+        ``widest_free`` (no singular pose of any type) and ``widest_free_ii`` (no type
+        II or III pose; type I poses, where the output stops, may lie inside).
+    """
+    n = len(theta)
+    runs: list[tuple[float, float]] = []
+    k = 0
+    while k < n:
+        if not assembled[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and assembled[j + 1]:
+            j += 1
+        lo, hi = float(theta[k]), float(theta[j])
+        if k > 0:  # the dead centre in the gap below
+            lo = min((v for v, _ in singular if theta[k - 1] <= v <= theta[k]), default=lo)
+        if j < n - 1:
+            hi = max((v for v, _ in singular if theta[j] <= v <= theta[j + 1]), default=hi)
+        runs.append((lo, hi))
+        k = j + 1
+    out: dict[str, float] = {}
+    for field, kinds in WIDEST_TYPES.items():
+        cuts = sorted(v for v, t in singular if t in kinds)
+        pieces: list[list[float]] = []
+        for lo, hi in runs:
+            points = [lo, *(c for c in cuts if lo < c < hi), hi]
+            pieces.append([b - a for a, b in pairwise(points)])
+        lengths = [x for p in pieces for x in p]
+        whole = len(runs) == 1 and len(pieces[0]) == 1
+        if periodic and runs and not whole and runs[0][0] == theta[0] and runs[-1][1] == theta[-1]:
+            lengths.append(pieces[0][0] + pieces[-1][-1])  # through the ends
+        out[field] = max(lengths, default=0.0)
+    return out
 
 
 def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
@@ -164,7 +227,8 @@ def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
     dict
         ``free_lower``, ``free_upper``, ``free_range`` (degrees), ``lower_type``,
         ``upper_type`` ("I", "II", "III" or "end"), ``full_turn`` (bool),
-        ``singular_count`` (int).
+        ``singular_count`` (int), and anywhere in the swept range (not only around the
+        file's pose) ``widest_free`` and ``widest_free_ii`` (degrees, :func:`widest_free`).
     """
     poser = Poser(mech)
     index = mech.inputs.index(axis.name)
@@ -197,10 +261,14 @@ def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
         if len(bad_lo) and theta[bad_lo[-1]] > lower:
             lower, lt = float(theta[bad_lo[-1] + 1]), "II"
     full = bool(not found and ok.all() and axis.stop - axis.start >= 360.0 - 1e-9)
+    turn = len(theta) > 1 and abs(theta[-1] - theta[0] - 2 * math.pi) <= 1e-9
+    periodic = bool(turn and ok[0] and ok[-1] and np.allclose(axes[0], axes[-1], rtol=0.0, atol=1e-9))
+    widest = widest_free(theta, ok, [(s.values[index], s.type) for s in found], periodic)
     return {
         "free_lower": math.degrees(lower), "free_upper": math.degrees(upper),
         "free_range": math.degrees(upper - lower), "full_turn": full,
         "singular_count": len(found), "lower_type": lt, "upper_type": ut,
+        **{k: math.degrees(v) for k, v in widest.items()},
     }
 
 
@@ -244,8 +312,11 @@ def empty_design_dataset(mech: Mechanism, spec: DesignSpec) -> Any:
 
     dims = tuple(p.name for p in spec.parameters)
     shape = spec.shape
-    coords = {p.name: (p.name, p.axis.degrees, {"units": "deg", "long_name": f"{p.kind} angle of joint {p.joint}'s axis"})
-              for p in spec.parameters}
+    coords: dict[str, Any] = {
+        p.name: (p.name, p.axis.degrees, {"units": "deg", "long_name": f"{p.kind} angle of joint {p.joint}'s axis"})
+        for p in spec.parameters}
+    coords["input"] = ("input", np.array([a.name for a in spec.inputs], dtype=str), {"long_name": "the swept input"})
+    per_input = (*shape, len(spec.inputs))
     data: dict[str, Any] = {
         "computed": (dims, np.zeros(shape, bool)),
         "valid": (dims, np.zeros(shape, bool), {"long_name": "the design is a valid mechanism"}),
@@ -260,6 +331,12 @@ def empty_design_dataset(mech: Mechanism, spec: DesignSpec) -> Any:
         data[f"singular_count_{n}"] = (dims, np.full(shape, -1, np.int32))
         data[f"lower_type_{n}"] = (dims, np.full(shape, "", dtype=object).astype("<U3"))
         data[f"upper_type_{n}"] = (dims, np.full(shape, "", dtype=object).astype("<U3"))
+    data["widest_free"] = ((*dims, "input"), np.full(per_input, np.nan), {
+        "units": "deg", "long_name": "widest interval of the swept range with no singular pose (type I, II or "
+        "III) and no dead centre, the other inputs held at the design's file pose"})
+    data["widest_free_ii"] = ((*dims, "input"), np.full(per_input, np.nan), {
+        "units": "deg", "long_name": "widest interval of the swept range with no type II or III singular pose "
+        "and no dead centre (type I poses, where the output stops, may lie inside)"})
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({
         "title": f"spherikin design sweep of {mech.name or 'a mechanism'}",
@@ -281,9 +358,11 @@ def _store(ds: Any, spec: DesignSpec, rows: list[dict[str, Any]]) -> None:
         ds["valid"].values[where] = row["valid"]
         if not row["valid"]:
             continue
-        for a in spec.inputs:
+        for i, a in enumerate(spec.inputs):
             for f in RESULT_FIELDS:
                 ds[f"{f}_{a.name}"].values[where] = row[f"{f}_{a.name}"]
+            for f in WIDEST_FIELDS:
+                ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
 
 
 def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
@@ -335,8 +414,8 @@ def run_design(
     resume : bool
         Complete the file `out` (made with the same mechanism and arguments).
     progress : callable (done, total), optional
-        Called with the number of chunks done: once at the start where an earlier run
-        did some, then as chunks finish; may raise to interrupt.
+        Called with the number of designs done and of all designs: once at the start
+        (with those an earlier run did), then as chunks finish; may raise to interrupt.
     checkpoint_seconds : float
         Seconds between writes of `out` while computing.
 
@@ -354,6 +433,9 @@ def run_design(
     if out is not None:
         runner.check_out(out)
     ds = runner.start(out, spec.as_json(mech), lambda: empty_design_dataset(mech, spec), resume)
+    if any(f not in ds for f in WIDEST_FIELDS):
+        raise runner.ResumeError(f"{os.fspath(out or '')} has no {' or '.join(WIDEST_FIELDS)} (an older "
+                                 "spherikin made it); run again without --resume")
     size = max(1, chunk)
     todo = [int(i) for i in np.nonzero(~ds["computed"].values.reshape(-1))[0]]
     chunks = [todo[s:s + size] for s in range(0, len(todo), size)]
@@ -374,9 +456,9 @@ def run_design(
         ds.attrs["complete"] = int(bool(ds["computed"].values.all()))
         return ds
 
-    n_done = math.ceil(int(np.prod(spec.shape)) / size) - len(chunks)
-    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=n_done + len(chunks),
-                             progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish)
+    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=int(np.prod(spec.shape)),
+                             progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish,
+                             size=lambda k: len(chunks[k]))
 
 
 def _on_cluster(scheduler: Any, mech_dict: dict[str, Any], text: str,
@@ -420,7 +502,18 @@ def default_inputs(mech: Mechanism, given: Mapping[str, Axis] | None = None, ste
 
 
 def summarize_design(ds: Any) -> dict[str, Any]:
-    """Counts and the best design per input (widest singularity-free range)."""
+    """Counts and the best designs per input.
+
+    Returns
+    -------
+    dict
+        ``designs``, ``computed``, ``valid``, ``complete`` and ``best``: per input,
+        ``free_range`` and ``design`` (the widest singularity-free range around the
+        file's pose and the design that has it), ``full_turns`` (designs that turn
+        fully), and for each of ``widest_free`` and ``widest_free_ii`` an object
+        ``{"value": degrees, "design": {...}}`` (the largest over the designs), or null
+        where no design was computed.
+    """
     out: dict[str, Any] = {
         "designs": int(ds["computed"].size),
         "computed": int(ds["computed"].values.sum()),
@@ -442,7 +535,18 @@ def summarize_design(ds: Any) -> dict[str, Any]:
             "full_turns": int(ds[f"full_turn_{n}"].values.sum()),
             "design": {d: float(ds[d].values[i]) for d, i in zip(dims, where)},
         }
+        for f in WIDEST_FIELDS:
+            out["best"][n][f] = _best(ds, f, n, dims) if f in ds else None
     return out
+
+
+def _best(ds: Any, field: str, name: str, dims: list[str]) -> dict[str, Any] | None:
+    """The largest `field` of input `name` over the designs, and the design that has it."""
+    v = ds[field].sel(input=name).values
+    if not np.isfinite(v).any():
+        return None
+    where = np.unravel_index(int(np.nanargmax(v)), v.shape)
+    return {"value": float(v[where]), "design": {d: float(ds[d].values[i]) for d, i in zip(dims, where)}}
 
 
 def design_grid(spec: DesignSpec) -> list[tuple[float, ...]]:
@@ -462,4 +566,5 @@ __all__ = [
     "parse_parameter",
     "run_design",
     "summarize_design",
+    "widest_free",
 ]

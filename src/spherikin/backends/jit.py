@@ -1,6 +1,12 @@
 """numba, where it is installed: the decorator of the compiled kernels and their scalar
 helpers (positive shell, sines, triple normal), written once for every compiled module.
 
+The kernels are compiled on their first call and kept in numba's on-disk cache (the
+``__pycache__`` next to their source, or ``NUMBA_CACHE_DIR``): a later process loads
+them in a fraction of a second. :func:`on_compile` lets the caller announce the waits of
+a cold cache, which numba reports as compile events (a kernel loaded from the cache
+raises none); :mod:`spherikin.backends.warm` fills the cache ahead of time.
+
 The scalar helpers are the compiled twins of :mod:`spherikin.geometry` and of the
 relation's formulas in :mod:`spherikin.kinematics.singularity` (numba cannot call those);
 ``tests/test_backends.py`` checks each against its twin.
@@ -9,6 +15,9 @@ relation's formulas in :mod:`spherikin.kinematics.singularity` (numba cannot cal
 from __future__ import annotations
 
 import math
+import weakref
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from typing import Any
 
 import numpy as np
@@ -29,13 +38,87 @@ except ImportError:  # pragma: no cover - exercised where numba is missing
     HAVE_NUMBA = False
 
 
+#: Every dispatcher made by :func:`njit` (the kernels and their compiled helpers).
+KERNELS: weakref.WeakSet[Any] = weakref.WeakSet()
+
+
 def njit(*args: Any, **kwargs: Any) -> Any:
+    """numba's ``njit`` with the on-disk cache and NumPy's error model; the identity
+    where numba is missing. The dispatchers it makes are listed in :data:`KERNELS`."""
     if not HAVE_NUMBA:
         def deco(f: Any) -> Any:
             return f
         return deco
+    if args and callable(args[0]):  # bare @njit
+        return njit(*args[1:], **kwargs)(args[0])
     # error_model numpy: a division by zero gives inf/NaN (flagged downstream), never an exception
-    return _nb.njit(*args, cache=True, error_model="numpy", **kwargs)  # type: ignore[call-overload]
+    inner = _nb.njit(*args, cache=True, error_model="numpy", **kwargs)  # type: ignore[call-overload]
+
+    def register(f: Any) -> Any:
+        dispatcher = inner(f)
+        KERNELS.add(dispatcher)
+        return dispatcher
+
+    return register
+
+
+def compiled_kernels() -> list[Any]:
+    """The dispatchers of :data:`KERNELS` that are compiled on their own (not inlined
+    into their callers), the ones a warm cache holds."""
+    return [k for k in KERNELS if k.targetoptions.get("inline", "never") != "always"]
+
+
+#: The listener :func:`on_compile` registered with numba, if any.
+_LISTENER: Any = None
+
+
+def on_compile(notice: Callable[[Any], AbstractContextManager[Any]] | None) -> None:
+    """Run ``notice(kernel)`` around each compilation of a kernel of :data:`KERNELS`
+    that numba's on-disk cache could not provide (a cold cache: the first run, a new
+    numba, or a changed source).
+
+    Parameters
+    ----------
+    notice : callable (dispatcher) -> context manager, or None
+        Entered when the compilation starts and exited when it ends; the helpers the
+        kernel compiles on the way are part of it (one notice). None removes it.
+    """
+    global _LISTENER
+    if not HAVE_NUMBA:
+        return
+    from numba.core import event
+
+    if _LISTENER is not None:
+        event.unregister("numba:compile", _LISTENER)
+        _LISTENER = None
+    if notice is None:
+        return
+    show: Callable[[Any], AbstractContextManager[Any]] = notice
+
+    class Listener(event.Listener):
+        def __init__(self) -> None:
+            self.depth = 0
+            self.active: AbstractContextManager[Any] | None = None
+
+        def on_start(self, ev: Any) -> None:
+            dispatcher = (ev.data or {}).get("dispatcher")
+            if self.depth == 0 and dispatcher not in KERNELS:
+                return
+            self.depth += 1
+            if self.depth == 1:
+                self.active = show(dispatcher)
+                self.active.__enter__()
+
+        def on_end(self, ev: Any) -> None:
+            if self.depth == 0:
+                return
+            self.depth -= 1
+            if self.depth == 0 and self.active is not None:
+                active, self.active = self.active, None
+                active.__exit__(None, None, None)
+
+    _LISTENER = Listener()
+    event.register("numba:compile", _LISTENER)
 
 
 def prange(n: int) -> Any:

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import typer
@@ -17,7 +20,37 @@ from ..model import Mechanism
 from ..spec import load_mechanism
 from ..version import version
 
-app = typer.Typer(
+
+def one_line_paragraphs(text: str) -> str:
+    """A docstring as help text: each paragraph's line breaks become spaces.
+
+    Typer's rich help keeps a docstring's single line breaks in the list of commands,
+    which then breaks mid-sentence at any width; rich wraps the joined text to the width
+    instead. Paragraphs (blank-line separated) and ``\b`` blocks stay as they are.
+    """
+    paragraphs = inspect.cleandoc(text).split("\n\n")
+    return "\n\n".join(p if p.startswith("\b") else " ".join(p.split()) for p in paragraphs)
+
+
+class _App(typer.Typer):
+    """The Typer app whose commands' help (the docstring, or ``help=``) is
+    :func:`one_line_paragraphs`, so no command's help has forced line breaks."""
+
+    def command(self, *args: Any, **kwargs: Any) -> Callable[[Any], Any]:
+        decorator = super().command(*args, **kwargs)
+
+        def register(f: Any) -> Any:
+            result = decorator(f)
+            info = self.registered_commands[-1]
+            text = info.help if isinstance(info.help, str) else inspect.getdoc(f)
+            if text:
+                info.help = one_line_paragraphs(text)
+            return result
+
+        return register
+
+
+app = _App(
     name="spherikin",
     help="Kinematic and singularity analysis of spherical mechanisms by instant poles.",
     no_args_is_help=True,
@@ -59,12 +92,60 @@ def _main_options(
                                  help="Print the version and exit."),
 ) -> None:
     """Kinematic and singularity analysis of spherical mechanisms by instant poles."""
+    install_compile_notice()
 
 
 # No emoji codes: messages quote file contents and arguments (``A=a:b:c`` must not become
 # an emoji); names are escaped from markup where they are printed.
 console = Console(emoji=False)
 err_console = Console(stderr=True, emoji=False)
+
+
+# ---------------------------------------------------------------------- no silent waits
+def compile_notice(estimate: float | None = None) -> Callable[[Any], Any]:
+    """The notice of a kernel compilation (:func:`spherikin.backends.jit.on_compile`).
+
+    It prints one line on standard error, ``compiling kernels, first run only, about N
+    s``, and shows a spinner on a terminal while the compilation runs. N is the
+    kernel's estimate from :mod:`spherikin.backends.warm`; with `estimate` (the time
+    of all of them) the line is printed for the first kernel only. numba raises no
+    compile event for a kernel it loads from its cache: nothing shows once it is warm.
+    """
+    said: list[bool] = []
+
+    @contextmanager
+    def notice(kernel: Any) -> Iterator[None]:
+        from ..backends.warm import compile_seconds
+
+        if estimate is None or not said:
+            seconds = compile_seconds(kernel) if estimate is None else estimate
+            err_console.print(f"compiling kernels, first run only, about {seconds:.0f} s", highlight=False)
+            said.append(True)
+        with err_console.status("compiling kernels (kept in numba's cache for the next runs)"):
+            yield
+
+    return notice
+
+
+def install_compile_notice(estimate: float | None = None) -> None:
+    """Announce each compilation of a kernel on a cold cache by :func:`compile_notice`."""
+    from ..backends.jit import on_compile
+
+    on_compile(compile_notice(estimate))
+
+
+@app.command("warm", hidden=True)
+def warm_command() -> None:
+    """Compile the kernels now, or load them from numba's cache, so that no later command waits (`make install` runs it)."""
+    from ..backends.warm import COMPILE_SECONDS, warm
+
+    install_compile_notice(sum(COMPILE_SECONDS.values()))
+    try:
+        seconds = warm()
+    finally:
+        install_compile_notice()
+    console.print(f"kernels ready ({seconds:.1f} s)", highlight=False)
+
 
 __all__ = [
     "FLAGS",
@@ -73,10 +154,13 @@ __all__ = [
     "app",
     "check_input_angle",
     "check_tol",
+    "compile_notice",
     "console",
     "err_console",
     "flag_message",
+    "install_compile_notice",
     "load",
+    "one_line_paragraphs",
     "parse_input_ranges",
     "parse_input_values",
     "print_json",

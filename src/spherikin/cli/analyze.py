@@ -23,6 +23,7 @@ from ._app import (
     print_json,
     with_absolute,
 )
+from ._output import print_table
 
 
 def _fmt_vec(v: list[float] | None) -> str:
@@ -90,7 +91,7 @@ def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
         pose.add_column(col, no_wrap=True)
     for j in mech.joints:
         pose.add_row(escape(j.name), j.type, escape(" – ".join(j.links)), _fmt_vec(data["pose"][j.name]))
-    console.print(pose)
+    print_table(pose)
     print_angles(data, result)
     poles = Table(title="instant poles (positive shell; P_ab with the links' indices in the file)")
     for col in ("pole", "links", "point", "determined", "source"):
@@ -104,7 +105,7 @@ def _print_tables(data: dict, result) -> None:  # type: ignore[no-untyped-def]
             "yes" if p["determined"] else "[red]no[/red]",
             p.get("source", ""),
         )
-    console.print(poles)
+    print_table(poles)
     if "ratio" in data:
         ratio = data["ratio"]
         console.print(f"ratio (output rate about P_ok / input rate): {'undefined' if ratio is None else f'{ratio:.9g}'}")
@@ -160,6 +161,6 @@ def _print_singularity(title: str, sing: dict) -> None:
     table.add_column("holds")
     for name, value in sing["measures"].items():
         table.add_row(name, f"{value:.3e}", "yes" if name in sing["conditions"] else "")
-    console.print(table)
+    print_table(table)
     if sing.get("note"):
         console.print(f"note: {escape(sing['note'])}")

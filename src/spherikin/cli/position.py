@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -40,6 +42,7 @@ from ._app import (
     split_input,
     with_absolute,
 )
+from ._output import is_stdout, print_table
 
 #: Paths with at least this many steps show a progress bar.
 PROGRESS_MIN_STEPS = 50
@@ -146,7 +149,8 @@ def trace_command(
         "--input-absolute", help="NAME=START:STOP:STEP or NAME=DEG as absolute joint angles (as --input NAME@...).")
     ] = None,
     trace_point: Annotated[list[str] | None, typer.Option("--trace-point", help=TRACE_POINT_HELP)] = None,
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write the path as CSV to this file.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", help="Write the path as CSV to this file; - writes the CSV to standard output.")] = None,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     json_out: Annotated[bool, typer.Option("--json", help=(
         "Print one JSON object instead of the table: name, inputs, count, assembled (how many "
@@ -159,6 +163,8 @@ def trace_command(
     """Follow a path of inputs on the branch of the file's pose: assembled or not, ratio and
     singularity type per step; stops at input dead centres instead of changing branch."""
     mechanism = load(mech)
+    if json_out and is_stdout(out):
+        raise InputError("--out -: --json prints to standard output already; give --out a file name for the CSV")
     path = build_path(with_absolute(input, input_absolute), mechanism)
     points = parse_trace_points(trace_point, mechanism)
     for link, _ in points:
@@ -175,6 +181,10 @@ def trace_command(
         if out is not None:
             _write_csv(out, mechanism, steps)
         print_json(trace_json(mechanism, steps))
+        return
+    if is_stdout(out):  # the CSV alone on standard output; the notes on standard error
+        _write_csv(out, mechanism, steps)  # type: ignore[arg-type]
+        _print_summary(steps, err_console)
         return
     if out is not None:
         _write_csv(out, mechanism, steps)
@@ -270,16 +280,17 @@ def _print_table(mech: Mechanism, steps: PathAnalysis) -> None:
             cells.append(f"{math.degrees(float(psi[k])):.6g}" if math.isfinite(float(psi[k])) else "—")
         cells.append(steps.type[k] or ("[red]error[/red]" if steps.error[k] else "—"))
         table.add_row(*cells)
-    console.print(table)
+    print_table(table)
 
 
-def _print_summary(steps: PathAnalysis) -> None:
+def _print_summary(steps: PathAnalysis, where: Any = None) -> None:
     result = steps.path
+    where = console if where is None else where
     for dc, step in zip(result.dead_centres, result.dead_centre_steps):
         label = "dead centre" if dc.kind == "fold" else "branch point (branches cross; the path stops)"
-        console.print(f"{label} at {escape(_describe(dc.values))} (first met by step {step})")
+        where.print(f"{label} at {escape(_describe(dc.values))} (first met by step {step})")
     for cause, ks in _failures(result).items():
-        console.print(f"[yellow]not assembled[/yellow] at steps {_runs(ks)}: {escape(cause)}", highlight=False)
+        where.print(f"[yellow]not assembled[/yellow] at steps {_runs(ks)}: {escape(cause)}", highlight=False)
     errors = [(k, e) for k, e in enumerate(steps.error) if e]
     for k, message in errors[:5]:
         err_console.print(f"warning: step {k}: analysis failed: {escape(message)}", highlight=False, soft_wrap=True)
@@ -307,11 +318,11 @@ def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
         header += [f"point_{i}_x", f"point_{i}_y", f"point_{i}_z"]
     header.append("reason")
     try:
-        handle = out.open("w", newline="", encoding="utf-8")
+        handle: Any = nullcontext(sys.stdout) if is_stdout(out) else out.open("w", newline="", encoding="utf-8")
     except OSError as exc:
         raise InputError(f"--out {str(out)!r}: cannot write: {exc.strerror}") from None
-    with handle:
-        writer = csv.writer(handle)
+    with handle as stream:
+        writer = csv.writer(stream)
         writer.writerow(header)
         for k in range(len(result)):
             reached = bool(result.reached[k])

@@ -32,9 +32,11 @@ from ._app import (
     print_json,
     with_absolute,
 )
+from ._output import print_table
 
-_STAGES = {"poses": "poses and analysis", "locate": "locating singular poses", "curves": "tracing curves",
-           "designs": "designs"}
+#: Each stage's bar: its description and what it counts.
+_STAGES = {"poses": ("poses and analysis", "samples"), "locate": ("locating singular poses", "samples"),
+           "curves": ("tracing curves", "seed points"), "designs": ("design sweeps", "designs")}
 
 
 def _ranges(items: list[str] | None, mech: Mechanism, option: str = "--input") -> dict[str, tuple[float, float, float]]:
@@ -52,13 +54,16 @@ def _progress(enabled: bool) -> Iterator[Any]:
     if not enabled:
         yield None
         return
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[unit]}"),
+               TimeElapsedColumn())
     with Progress(*columns, console=err_console, transient=True) as bar:
         tasks: dict[str, Any] = {}
 
         def update(stage: str, done: int, total: int) -> None:
+            """`done` of `total` poses, samples or designs (not chunks) of one stage."""
             if stage not in tasks:
-                tasks[stage] = bar.add_task(_STAGES.get(stage, stage), total=max(total, 1))
+                description, unit = _STAGES.get(stage, (stage, ""))
+                tasks[stage] = bar.add_task(description, total=max(total, 1), unit=unit)
             bar.update(tasks[stage], completed=done, total=max(total, 1))
 
         yield update
@@ -78,28 +83,45 @@ def _fmt(x: Any, digits: int = 6) -> str:
     return str(x)
 
 
-def _print_summary(summary: dict[str, Any], title: str, names: list[str]) -> None:
+def _print_summary(summary: dict[str, Any], title: str, names: list[str], located: bool = True) -> None:
+    """The summary table, then (`located`: a sweep) the singular poses located between samples.
+
+    Two counts are apart and labelled so: how many *samples* are of each type (a sample
+    rarely lands exactly on a singular pose, so these are mostly 0) and how many
+    singular *poses* were located between the samples (a sweep's crossings).
+    """
+    n = summary.get("samples")
+    of = "" if n is None else f" (of {n})"
     table = Table(title=title)
     table.add_column("quantity")
     table.add_column("value", justify="right")
-    for key in ("samples", "computed", "assembled", "type_none", "type_I", "type_II", "type_III",
-                "ratio_min", "ratio_max"):
+    table.add_row("samples", _fmt(n))
+    table.add_row("samples computed", _fmt(summary.get("computed")))
+    table.add_row("samples assembled", _fmt(summary.get("assembled")))
+    table.add_row("samples with no singularity", _fmt(summary.get("type_none")) + of)
+    for kind in ("I", "II", "III"):
+        table.add_row(f"samples of type {kind}", _fmt(summary.get(f"type_{kind}")) + of)
+    if located:
+        found = summary.get("singular") or []
+        for kind in ("I", "II", "III"):
+            table.add_row(f"located type {kind} poses (between samples)", str(sum(s["type"] == kind for s in found)))
+    for key in ("ratio_min", "ratio_max"):
         table.add_row(key.replace("_", " "), _fmt(summary.get(key)))
     for key, value in summary.items():
         if key.startswith("measure_"):
             table.add_row(f"min {key}", _fmt(value, 3))
     for kind, count in sorted(summary.get("curves", {}).items()):
-        table.add_row(f"type {kind} curves", str(count))
-    console.print(table)
-    if summary.get("singular"):
-        sing = Table(title="singular poses (offsets from the file's pose)")
-        for n in names:
-            sing.add_column(f"{escape(n)} (deg)", justify="right")
+        table.add_row(f"traced type {kind} curves", str(count))
+    print_table(table)
+    if located and summary.get("singular"):
+        sing = Table(title="located singular poses (between samples)", caption="inputs: offsets from the file's pose")
+        for name in names:
+            sing.add_column(f"{escape(name)} (deg)", justify="right")
         sing.add_column("type")
         sing.add_column("conditions")
         for s in summary["singular"]:
-            sing.add_row(*(f"{s[n]:.10f}" for n in names), s["type"], escape(s["conditions"] or "—"))
-        console.print(sing)
+            sing.add_row(*(f"{s[name]:.10f}" for name in names), s["type"], escape(s["conditions"] or "—"))
+        print_table(sing)
     if not summary.get("complete", True):
         console.print("[yellow]incomplete[/yellow]: run again with --resume to complete it")
 
@@ -133,7 +155,7 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
         print_json(summary)
         return
     _print_summary(summary, f"{kind} of {escape(mechanism.name or mech)} ({escape(str(ds.attrs['branch_method']))})",
-                   list(mechanism.inputs))
+                   list(mechanism.inputs), located=kind == "sweep")
     console.print(f"wrote {escape(str(out))}", highlight=False)
 
 
@@ -203,7 +225,7 @@ def design_command(
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
-    """Vary the geometry over a grid of designs and record, per design, the singularity-free range of each input."""
+    """Vary the geometry over a grid of designs and record, per design and input, the singularity-free range around the file's pose and the widest type II-free and singularity-free intervals of the swept range."""
     mechanism = load(mech)
     params = tuple(dz.parse_parameter(p, mechanism) for p in (param or []))
     given = {n: sw.Axis(n, *r) for n, r in _ranges(input, mechanism).items()}
@@ -211,6 +233,10 @@ def design_command(
         raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
     spec = dz.DesignSpec(params, dz.default_inputs(mechanism, given), tol)
+    if scheduler != "inline":  # compile here, once, with the notice: the workers then load the kernel
+        from ..backends.warm import warm
+
+        warm(("poses",))
     with _progress(progress and not json_out) as update:
         try:
             ds = dz.run_design(mechanism, spec, out, scheduler=scheduler, chunk=chunk, resume=resume,
@@ -228,11 +254,19 @@ def design_command(
     table.add_column("value", justify="right")
     for key in ("designs", "computed", "valid"):
         table.add_row(key, str(summary[key]))
+    def at(design: dict[str, float]) -> str:
+        return escape(", ".join(f"{k} = {v:g}" for k, v in design.items()))
+
     for n, best in summary["best"].items():
-        where = escape(", ".join(f"{k} = {v:g}" for k, v in best["design"].items()))
-        table.add_row(f"widest singularity-free {escape(n)}", f"{best['free_range']:.6g} deg at {where}")
-        table.add_row(f"designs with a full turn of {escape(n)}", str(best["full_turns"]))
-    console.print(table)
+        name = escape(n)
+        table.add_row(f"widest singularity-free range of {name} around the file's pose",
+                      f"{best['free_range']:.6g} deg at {at(best['design'])}")
+        for field, what in (("widest_free_ii", "type II-free"), ("widest_free", "singularity-free")):
+            if best.get(field) is not None:
+                table.add_row(f"widest {what} interval of {name} ({field})",
+                              f"{best[field]['value']:.6g} deg at {at(best[field]['design'])}")
+        table.add_row(f"designs with a full turn of {name}", str(best["full_turns"]))
+    print_table(table)
     if not summary["complete"]:
         console.print("[yellow]incomplete[/yellow]: run again with --resume to complete it")
     console.print(f"wrote {escape(str(out))}", highlight=False)

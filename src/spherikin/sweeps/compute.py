@@ -96,7 +96,9 @@ def run(
     chunk_points : int
         Samples per chunk (whole rows of the first swept input).
     progress : callable (stage, done, total), optional
-        Stages ``"poses"`` (chunks), ``"locate"``, ``"curves"``. May raise to interrupt.
+        Stages ``"poses"`` (samples computed, of the grid's), ``"locate"`` (samples
+        searched between, of the sweep's), ``"curves"`` (seed points of the grid used
+        up). May raise to interrupt.
     checkpoint_seconds : float
         Seconds between writes of `out` while computing.
     curves : bool
@@ -144,10 +146,12 @@ def run(
 
     computed = ds["computed"].values
     todo = [k for k, rows in enumerate(chunks) if not bool(computed[rows].all())]
+    per_row = computed[:1].size
     return runner.run_chunks(
-        ds, out, todo, compute, store, total=len(chunks),
+        ds, out, todo, compute, store, total=computed.size,
         progress=None if progress is None else (lambda d, t: progress("poses", d, t)),
         checkpoint_seconds=checkpoint_seconds, finish=finish,
+        size=lambda k: (chunks[k].stop - chunks[k].start) * per_row,
     )
 
 
@@ -178,9 +182,11 @@ def _locate_or_trace(mech: Mechanism, spec: SweepSpec, poser: Poser, ds: Any, wh
         if len(spec.axes) == 1:
             a = spec.axes[0]
             base = input_vectors(mech, spec)[0].copy()
+            if progress is not None:
+                progress("locate", 0, len(a.radians))
             found = locate_1d(mech, poser, base, mech.inputs.index(a.name), a.radians, axes, spec.tol, w, f2)
             if progress is not None:
-                progress("locate", 1, 1)
+                progress("locate", len(a.radians), len(a.radians))
         elif curves:
             traced = trace_curves(mech, poser, spec, axes, spec.tol, curve_step,
                                   None if progress is None else (lambda d, t: progress("curves", d, t)), w, f2)

@@ -47,9 +47,13 @@ def check_out(out: str | os.PathLike[str]) -> None:
     Raises
     ------
     InputError
-        (argument ``"out"``, the path as value) where `out` is a directory or its
-        directory does not exist or cannot be written in.
+        (argument ``"out"``, the path as value) where `out` is ``-`` (standard output,
+        where NetCDF cannot go), a directory, or its directory does not exist or cannot
+        be written in.
     """
+    if os.fspath(out) == "-":
+        raise InputError("a NetCDF file cannot be written to standard output (it needs a seekable file, "
+                         "rewritten at each checkpoint); give a file name", "out", value="-")
     path = Path(out)
     if path.is_dir():
         raise InputError("is a directory, expected a file", "out", value=str(path))
@@ -107,6 +111,7 @@ def run_chunks(
     progress: Callable[[int, int], None] | None = None,
     checkpoint_seconds: float = 10.0,
     finish: Callable[[Any], Any] | None = None,
+    size: Callable[[int], int] | None = None,
 ) -> Any:
     """Compute the chunks still to do, store them, checkpoint, finish, write.
 
@@ -126,29 +131,34 @@ def run_chunks(
     store : callable (ds, chunk number, result)
         Puts one chunk's result into the Dataset.
     total : int
-        The number of chunks, those done earlier included.
+        The number of items (samples, designs) of the whole run, those done earlier
+        included; without `size`, the number of chunks.
     progress : callable (done, total), optional
-        Called with the number of chunks done: once at the start where some were done
-        in an earlier run, then as chunks finish. May raise to interrupt.
+        Called with the number of items done and `total`: once at the start (where
+        some were done in an earlier run, or with 0 to show the run has begun), then as
+        chunks finish. May raise to interrupt.
     checkpoint_seconds : float
     finish : callable (ds) -> xarray.Dataset, optional
         The work after the chunks (its result is written and returned); an exception
         in it is an interruption too.
+    size : callable (chunk number) -> int, optional
+        The number of items in a chunk of `todo` (default 1: progress counts chunks).
 
     Returns
     -------
     xarray.Dataset
     """
-    done = total - len(todo)
+    items = size if size is not None else (lambda k: 1)
+    done = total - sum(items(k) for k in todo)
     last = time.monotonic()
     try:
-        if progress is not None and done:
+        if progress is not None:
             progress(done, total)
         finished = iter(compute(todo))
         try:
             for k, result in finished:
                 store(ds, k, result)
-                done += 1
+                done += items(k)
                 if out is not None and time.monotonic() - last >= checkpoint_seconds:
                     write_dataset(ds, out)
                     last = time.monotonic()
