@@ -13,7 +13,11 @@ $(BIN)/python:
 # until pyproject.toml changes or the venv is made anew.
 STAMP := $(VENV)/.installed
 
+# `spherikin warm` compiles the numba kernels once (about a minute) and numba keeps them in
+# its cache, so that no later command waits for them; where the cache is warm it only
+# loads them (a second or two).
 install: $(STAMP)
+	@$(BIN)/spherikin warm
 
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -e ".[all]"
