@@ -138,7 +138,11 @@ def locate_1d(
         g_left = np.full(n - 1, np.nan)
         if pair.any():
             g_left[pair] = type_i_crossing(w[:-1][pair], w[:-1][pair])
-        for k in np.nonzero(pair)[0]:
+        # only the brackets reach Brent: type I where det(W_p^T W) turns non-positive from
+        # a non-zero left value, type II where det([C; E]) changes sign
+        bracket_i = pair & (g_right <= 0.0) & (g_left != 0.0)
+        bracket_ii = pair & (np.sign(f2[:-1]) != np.sign(f2[1:]))
+        for k in np.nonzero(bracket_i | bracket_ii)[0]:
             wp = w[k]
 
             def g1(t: float, wp: FloatArray = wp) -> float:
@@ -147,7 +151,7 @@ def locate_1d(
                     raise Unassembled
                 return float(type_i_crossing(wp, output_velocities(mech, ax)))
 
-            if g_right[k] <= 0.0 and g_left[k] != 0.0:
+            if bracket_i[k]:
                 r = brent(g1, theta[k], theta[k + 1], g_left[k], g_right[k])
                 if r is not None:
                     found.append((r, "I"))
@@ -158,16 +162,15 @@ def locate_1d(
                     raise Unassembled
                 return float(type_ii_measure(mech, ax))
 
-            if np.sign(f2[k]) != np.sign(f2[k + 1]):
+            if bracket_ii[k]:
                 r = brent(g2, theta[k], theta[k + 1], f2[k], f2[k + 1])
                 if r is not None:
                     found.append((r, "II"))
         # the ends of assembled intervals: dead centres (folds)
-        for e in range(n - 1):
-            if ok[e] != ok[e + 1]:
-                r = _fold_between(mech, poser, base, index, theta[e], theta[e + 1], bool(ok[e]))
-                if r is not None:
-                    found.append((r, "II"))
+        for e in np.nonzero(ok[:-1] != ok[1:])[0]:
+            r = _fold_between(mech, poser, base, index, theta[e], theta[e + 1], bool(ok[e]))
+            if r is not None:
+                found.append((r, "II"))
     found.sort()
     merged: list[tuple[float, set[str]]] = []
     for value, kind in found:
