@@ -268,7 +268,14 @@ def _shade_unassembled(ax, x: np.ndarray, assembled: np.ndarray) -> None:  # typ
 
 
 def dataset_figure(ds: Any, measure: str | None = None) -> Figure:
-    """:func:`map_figure` for a 2-D dataset, :func:`sweep_figure` for a 1-D one."""
+    """:func:`map_figure` for a 2-D dataset, :func:`sweep_figure` for a 1-D one, and
+    :func:`~spherikin.plot.design_view.design_figure` for a dataset of ``spherikin design``."""
+    from .design_view import design_figure, is_design
+
+    if is_design(ds):
+        if measure is not None:
+            raise InputError("a design dataset has no measures to choose from", "measure", value=measure)
+        return design_figure(ds)
     dims = input_dims(ds)
     if len(dims) == 1:
         return sweep_figure(ds)
