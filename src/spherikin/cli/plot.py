@@ -13,6 +13,7 @@ from ..kinematics.grashof import four_bar_grashof
 from ..position import solve_inputs
 from ..spec import mechanism_from_dict
 from ._app import MECH_HELP, app, console, load, parse_input_values
+from ._output import is_stdout, refuse_standard_output, standard_output
 from .analyze import grashof_line
 
 
@@ -29,7 +30,8 @@ def _plot_package():  # type: ignore[no-untyped-def]
 @app.command("plot")
 def plot_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep` or `map`.")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Output file; the format is its suffix: .png, .svg, .pdf.")],
+    out: Annotated[Path, typer.Option(
+        "--out", "-o", help="Output file; the format is its suffix: .png, .svg, .pdf; - writes PNG to standard output.")],
     input: Annotated[
         list[str] | None, typer.Option("--input", "-i", help="NAME=DEG: turn input joint NAME by DEG degrees.")
     ] = None,
@@ -48,6 +50,17 @@ def plot_command(
 ) -> None:
     """Draw a mechanism at a pose (links as great-circle arcs, labelled poles, singularity badge),
     or the map / sweep figure of a dataset."""
+    if is_stdout(out):  # --out -: the figure as PNG bytes on standard output, nothing else there
+        with standard_output(".png") as tmp:
+            _plot(mech, tmp, input, view, kennedy, measure, submechanism)
+        return
+    path = _plot(mech, out, input, view, kennedy, measure, submechanism)
+    console.print(f"wrote {path}", highlight=False)
+
+
+def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: bool, measure: str | None,
+          submechanism: str | None) -> Path:
+    """Write the figure of ``plot`` to `out`; returns the path written."""
     if mech.lower().endswith(".nc"):
         if input or submechanism:
             raise InputError("--input and --submechanism are for a mechanism, not for a dataset (.nc)")
@@ -62,8 +75,7 @@ def plot_command(
                 raise
             # the dataset is the MECH argument here, not the report's --data
             raise InputError(exc.reason, value=exc.value) from None
-        console.print(f"wrote {path}", highlight=False)
-        return
+        return Path(path)
     if measure is not None:
         raise InputError("--measure is for the map of a dataset (.nc)")
     mechanism = load(mech)
@@ -74,7 +86,7 @@ def plot_command(
     degrees = {k: math.degrees(v) for k, v in values.items()}
     path = plot.write_figure(mechanism, out, view=view, axes=axes, kennedy=kennedy, inputs=degrees,
                              submechanism=submechanism)
-    console.print(f"wrote {path}", highlight=False)
+    return Path(path)
 
 
 @app.command("report")
@@ -93,6 +105,7 @@ def report_command(
     ] = True,
 ) -> None:
     """Write one self-contained HTML page: 3-D view with a slider over the input, poles, singular poses."""
+    refuse_standard_output(out, "the report is an HTML page written as a file, not to standard output")
     mechanism = load(mech)
     start, stop = -180.0, 180.0
     if span is not None:
