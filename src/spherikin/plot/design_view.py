@@ -23,6 +23,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
+from matplotlib.ticker import MaxNLocator
 
 from ..errors import InputError
 from ._mpl import new_figure
@@ -210,7 +211,7 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
             if group[0].is_count:
                 finite = np.concatenate([p.values[np.isfinite(p.values)] for p in group])
                 ax.set_ylim(finite.min() - 0.6, finite.max() + 0.6)
-                ax.yaxis.get_major_locator().set_params(integer=True)
+                ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             one = group[0].pattern.format(X=group[0].input) if len(inputs) == 1 else \
                 group[0].pattern.replace(" of {X}", "").replace("{X}", "each input")
             title = "\n".join(textwrap.wrap(one, 52 if ncols <= 2 else 40))

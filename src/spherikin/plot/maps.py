@@ -23,7 +23,7 @@ from matplotlib.patches import Patch
 
 from ..errors import InputError
 from ._mpl import new_figure
-from .style import TYPE_COLORS
+from .style import MEASURE_STYLES, RATIO_STYLES, TYPE_COLORS
 
 UNASSEMBLED_GREY = "#bdbdbd"
 SPECIAL_DIMS = ("singular", "curve_point")
@@ -190,8 +190,65 @@ def map_figure(ds: Any, measure: str | None = None, fig: Figure | None = None) -
     return fig
 
 
+#: Two measures whose logarithms differ by no more than this (decades) over the whole sweep
+#: draw as one curve: far below a pixel of the log axis.
+SAME_MEASURE_DECADES = 1e-3
+
+
+def identical_measures(curves: dict[str, np.ndarray]) -> list[list[str]]:
+    """Groups of measures that are one curve on the figure: NaN (not drawn) at the same
+    samples and within :data:`SAME_MEASURE_DECADES` of each other on the log axis elsewhere.
+
+    Parameters
+    ----------
+    curves : dict of str to ndarray
+        The values as drawn (NaN where not drawn).
+
+    Returns
+    -------
+    list of list of str
+        In the order given; each group in the order given.
+    """
+    groups: list[list[str]] = []
+    logs = {}
+    for name, v in curves.items():
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logs[name] = np.log10(np.where(v > 0, v, np.nan))
+    for name in curves:
+        for group in groups:
+            a, b = logs[group[0]], logs[name]
+            nan = np.isnan(a)
+            if np.array_equal(nan, np.isnan(b)) and (nan.all() or float(np.max(np.abs(a[~nan] - b[~nan]))) <=
+                                                     SAME_MEASURE_DECADES):
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+    return groups
+
+
+def _ratio_curves(ds: Any, assembled: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """The ratio, or (several inputs) the ratio of each sub-mechanism, where any is finite."""
+    out = []
+    if "ratio" in ds.data_vars:
+        ratio = np.where(assembled, np.asarray(ds["ratio"].values, dtype=float), np.nan)
+        if np.isfinite(ratio).any():
+            return [("ratio", ratio)]
+    for name in ds.data_vars:
+        name = str(name)
+        if name.startswith("ratio_") and ds[name].ndim == 1:
+            values = np.where(assembled, np.asarray(ds[name].values, dtype=float), np.nan)
+            if np.isfinite(values).any():
+                out.append((f"ratio, {name[len('ratio_'):]} driven", values))
+    return out
+
+
 def sweep_figure(ds: Any, fig: Figure | None = None) -> Figure:
     """A 1-D sweep: the ratio and the measures (log scale), singular poses marked.
+
+    Each measure has its own colour and line style (none in the types' colours, which
+    mark the singular poses); measures that are one curve over the whole sweep
+    (:func:`identical_measures`) are drawn once, as "measure 8a = 9a".
 
     Parameters
     ----------
@@ -214,44 +271,78 @@ def sweep_figure(ds: Any, fig: Figure | None = None) -> Figure:
     (xd,) = dims
     x = np.asarray(ds[xd].values, dtype=float)
     fig = fig or new_figure((9.0, 7.5))
-    top = fig.add_axes((0.1, 0.55, 0.66, 0.36))
-    bottom = fig.add_axes((0.1, 0.09, 0.66, 0.4), sharex=top)
+    top = fig.add_axes((0.1, 0.55, 0.62, 0.36))
+    bottom = fig.add_axes((0.1, 0.09, 0.62, 0.4), sharex=top)
     assembled = _assembled(ds)
-    if "ratio" in ds.data_vars:
-        ratio = np.where(assembled, np.asarray(ds["ratio"].values, dtype=float), np.nan)
-        (ratio_line,) = top.plot(x, ratio, color="C0", lw=1.8, label="ratio")
+    handles: list[Any] = []
+    ratios = _ratio_curves(ds, assembled)
+    finite_ratio = np.concatenate([r[np.isfinite(r)] for _, r in ratios]) if ratios else np.array([])
+    for k, (label, ratio) in enumerate(ratios):
+        color, ls = RATIO_STYLES[k % len(RATIO_STYLES)]
+        (line,) = top.plot(x, ratio, color=color, ls=ls, lw=1.8, label=label)
+        handles.append(line)
     top.axhline(0.0, color="#999999", lw=0.7)
     top.set_ylabel("ratio (output / input rate)")
-    finite_ratio = ratio[np.isfinite(ratio)] if "ratio" in ds.data_vars else np.array([])
     if finite_ratio.size:
         lim = float(np.percentile(np.abs(finite_ratio), 98)) * 1.3 + 1e-9
         top.set_ylim(-lim if finite_ratio.min() < 0 else min(0.0, float(finite_ratio.min())) - 0.05 * lim, lim)
-    handles: list[Any] = [ratio_line] if "ratio" in ds.data_vars else []
-    for k, name in enumerate(measure_names(ds)):
+    else:
+        top.text(0.5, 0.5, "no ratio: several inputs, or a point output", transform=top.transAxes, ha="center",
+                 va="center", color="#777777", fontsize=9)
+    curves = {}
+    for name in measure_names(ds):
         vals = np.where(assembled, np.asarray(ds[f"measure_{name}"].values, dtype=float), np.nan)
-        vals = np.where(vals > 0, vals, np.nan)
-        (line,) = bottom.plot(x, vals, lw=1.3, label=f"measure {name}", color=f"C{(k + 1) % 10}")
+        curves[name] = np.where(vals > 0, vals, np.nan)
+    for k, group in enumerate(identical_measures(curves)):
+        color, ls = MEASURE_STYLES[k % len(MEASURE_STYLES)]
+        (line,) = bottom.plot(x, curves[group[0]], lw=1.4, color=color, ls=ls, label="measure " + " = ".join(group))
         handles.append(line)
-    if measure_names(ds):
+    if curves and any(np.isfinite(v).any() for v in curves.values()):
         bottom.set_yscale("log")
     bottom.set_ylabel("measures (0 where a condition holds)")
     bottom.set_xlabel(f"{xd} (degrees)")
     for axis in (top, bottom):
         _shade_unassembled(axis, x, assembled)
         axis.grid(True, color="#eeeeee")
-    for coords, kind, conds in _singular(ds, dims):
+    top.set_xlim(float(x.min()), float(x.max()))
+    marks = _singular(ds, dims)
+    for coords, kind, _ in marks:
         color = TYPE_COLORS.get(kind, "#000000")
         for axis in (top, bottom):
-            axis.axvline(coords[0], color=color, ls="--", lw=1.2)
-        top.annotate(f"{kind}" + (f" ({conds})" if conds else ""), (coords[0], 1.0), xycoords=("data", "axes fraction"),
-                     xytext=(3, -12), textcoords="offset points", fontsize=8, color=color, rotation=90, va="top")
-    kinds = sorted({kind for _, kind, _ in _singular(ds, dims)})
-    handles += [Line2D([], [], color=TYPE_COLORS.get(k, "#000"), ls="--", label=f"singular pose, type {k}") for k in kinds]
+            axis.axvline(coords[0], color=color, ls="-", lw=1.1, alpha=0.9, zorder=4)
+        top.plot([coords[0]], [1.0], transform=top.get_xaxis_transform(), ls="", marker="v", ms=7, color=color,
+                 clip_on=False, zorder=5)
+    _singular_labels(fig, top, x, marks)
+    kinds = sorted({kind for _, kind, _ in marks})
+    handles += [Line2D([], [], color=TYPE_COLORS.get(k, "#000"), lw=1.1, marker="v", ms=6,
+                       label=f"singular pose, type {k}") for k in kinds]
     if not assembled.all():
         handles.append(Patch(color=UNASSEMBLED_GREY, alpha=0.6, label="not assembled"))
-    top.set_title(_title(ds, "sweep"))
-    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.8, 0.92), frameon=False, fontsize=8.5)
+    top.set_title(_title(ds, "sweep"), pad=12)
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.76, 0.92), frameon=False, fontsize=8.5)
     return fig
+
+
+def _singular_labels(fig: Figure, ax: Any, x: np.ndarray, marks: list[tuple[tuple[float, ...], str, str]]) -> None:
+    """The type and conditions of each located pose, written down its line; labels closer
+    than a label's width step down in rows instead of covering each other."""
+    if not marks:
+        return
+    width_px = ax.get_position().width * fig.get_figwidth() * fig.dpi
+    span = float(x.max() - x.min()) or 1.0
+    gap = span * 13.0 / width_px  # a rotated 8-point label is about 11 pixels wide
+    last: list[float] = []  # per row, the last label's input
+    for coords, kind, conds in sorted(marks, key=lambda m: m[0][0]):
+        pos = coords[0]
+        row = next((r for r, prev in enumerate(last) if pos - prev > gap), len(last))
+        if row == len(last):
+            last.append(pos)
+        else:
+            last[row] = pos
+        color = TYPE_COLORS.get(kind, "#000000")
+        ax.annotate(f"{kind}" + (f" ({conds})" if conds else ""), (pos, 1.0), xycoords=("data", "axes fraction"),
+                    xytext=(3, -12 - 62 * row), textcoords="offset points", fontsize=8, color=color, rotation=90,
+                    va="top")
 
 
 def _shade_unassembled(ax, x: np.ndarray, assembled: np.ndarray) -> None:  # type: ignore[no-untyped-def]

@@ -26,6 +26,21 @@ TYPE_COLORS = {
     "not assembled": "#95a5a6",
 }
 
+#: Colour and line style of each measure curve of a sweep figure, in turn: no orange, red
+#: or purple (the types' colours, which mark the singular poses).
+MEASURE_STYLES = (
+    ("#1f77b4", "-"),
+    ("#2ca02c", (0, (6, 2))),
+    ("#17becf", (0, (1, 1.3))),
+    ("#8c564b", (0, (7, 2, 1.5, 2))),
+    ("#555555", (0, (3, 1.5))),
+    ("#bcbd22", (0, (8, 2, 1, 2, 1, 2))),
+    ("#006d5b", (0, (2, 1))),
+    ("#6b8e23", (0, (10, 3))),
+)
+#: The ratio curves (one per sub-mechanism where there are several): navy, by line style.
+RATIO_STYLES = (("#1f3b73", "-"), ("#1f3b73", (0, (5, 2))), ("#1f3b73", (0, (1, 1.2))), ("#1f3b73", (0, (6, 2, 1, 2))))
+
 #: Integer codes of the map datasets (variable ``type``).
 TYPE_CODES = {-1: "not assembled", 0: "none", 1: "I", 2: "II", 3: "III"}
 
