@@ -29,7 +29,7 @@ def _plot_package():  # type: ignore[no-untyped-def]
 
 @app.command("plot")
 def plot_command(
-    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep` or `map`.")],
+    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep`, `map` or `design`.")],
     out: Annotated[Path, typer.Option(
         "--out", "-o", help="Output file; the format is its suffix: .png, .svg, .pdf; - writes PNG to standard output.")],
     input: Annotated[
@@ -49,7 +49,7 @@ def plot_command(
     ] = None,
 ) -> None:
     """Draw a mechanism at a pose (links as great-circle arcs, labelled poles, singularity badge),
-    or the map / sweep figure of a dataset."""
+    or the map / sweep / design figure of a dataset."""
     if is_stdout(out):  # --out -: the figure as PNG bytes on standard output, nothing else there
         with standard_output(".png") as tmp:
             _plot(mech, tmp, input, view, kennedy, measure, submechanism)
@@ -67,7 +67,7 @@ def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: boo
         plot = _plot_package()
         try:
             if view not in ("sphere", "coupler"):
-                raise InputError(f"--view {view!r}: a dataset (.nc) is drawn as its sweep or map figure, or with "
+                raise InputError(f"--view {view!r}: a dataset (.nc) is drawn as its sweep, map or design figure, or with "
                                  "--view coupler as the coupler curves of its --trace-point points")
             path = plot.write_dataset_figure(mech, out, measure=measure, view=view if view == "coupler" else None)
         except InputError as exc:
