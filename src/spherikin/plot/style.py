@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 #: One colour per link number (the frame is drawn in grey).
 LINK_COLORS = (
     "#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b",
@@ -28,7 +30,7 @@ TYPE_COLORS = {
 
 #: Colour and line style of each measure curve of a sweep figure, in turn: no orange, red
 #: or purple (the types' colours, which mark the singular poses).
-MEASURE_STYLES = (
+MEASURE_STYLES: tuple[tuple[str, Any], ...] = (
     ("#1f77b4", "-"),
     ("#2ca02c", (0, (6, 2))),
     ("#17becf", (0, (1, 1.3))),
@@ -39,7 +41,7 @@ MEASURE_STYLES = (
     ("#6b8e23", (0, (10, 3))),
 )
 #: The ratio curves (one per sub-mechanism where there are several): navy, by line style.
-RATIO_STYLES = (("#1f3b73", "-"), ("#1f3b73", (0, (5, 2))), ("#1f3b73", (0, (1, 1.2))), ("#1f3b73", (0, (6, 2, 1, 2))))
+RATIO_STYLES: tuple[tuple[str, Any], ...] = (("#1f3b73", "-"), ("#1f3b73", (0, (5, 2))), ("#1f3b73", (0, (1, 1.2))), ("#1f3b73", (0, (6, 2, 1, 2))))
 
 #: Integer codes of the map datasets (variable ``type``).
 TYPE_CODES = {-1: "not assembled", 0: "none", 1: "I", 2: "II", 3: "III"}
