@@ -89,6 +89,10 @@ def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: boo
     return Path(path)
 
 
+_REPORT_STAGES = {"poses": "poses and analysis", "locate": "locating singular poses", "curves": "tracing curves",
+                  "page": "writing the page"}
+
+
 @app.command("report")
 def report_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP)],
@@ -96,15 +100,30 @@ def report_command(
     data: Annotated[
         Path | None, typer.Option("--data", help="A dataset written by `spherikin sweep` or `map` (netCDF) to include.")
     ] = None,
-    frames: Annotated[int, typer.Option(help="Number of poses along the input range for the slider.")] = 73,
+    step: Annotated[float, typer.Option(help="Degrees between the poses of each input (the sliders' step).")] = 1.0,
+    frames: Annotated[
+        int | None, typer.Option(help="Instead of --step: this many evenly spaced poses of each input.")
+    ] = None,
     span: Annotated[
-        str | None, typer.Option("--range", help="START:STOP in degrees of the first input's turn (default: a full turn).")
+        str | None, typer.Option("--range", help="START:STOP in degrees of each input's turn (default: a full turn).")
     ] = None,
     sweep: Annotated[
-        bool, typer.Option("--sweep/--no-sweep", help="Without --data: sweep the range to locate the singular poses.")
+        bool, typer.Option("--sweep/--no-sweep",
+                           help="Locate the singular poses along the paths and trace the curves of a two-input map.")
     ] = True,
+    plotly: Annotated[
+        str, typer.Option("--plotly", help="inline: plotly.js inside the page (self-contained, works offline); "
+                          "directory: one shared plotly.min.js beside the page, loaded by a relative path.")
+    ] = "inline",
+    progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
-    """Write one self-contained HTML page: 3-D view with a slider over the input, poles, singular poses."""
+    """Write one HTML page that opens without a network: the mechanism in 3-D, a slider per input
+    (1-degree steps), play / pause, a map of the input plane for two inputs, the status of each pose
+    (type, conditions, ratio), its poles, the singular poses."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from ._app import err_console
+
     refuse_standard_output(out, "the report is an HTML page written as a file, not to standard output")
     mechanism = load(mech)
     start, stop = -180.0, 180.0
@@ -116,10 +135,27 @@ def report_command(
             raise InputError(f"--range {span!r}: expected START:STOP in degrees, e.g. -90:90") from None
         if not (math.isfinite(start) and math.isfinite(stop)) or start == stop:
             raise InputError(f"--range {span!r}: START and STOP must be finite and differ")
+    if not (math.isfinite(step) and step > 0):
+        raise InputError(f"--step {step!r}: expected a positive number of degrees")
     plot = _plot_package()
-    path = plot.write_report(mechanism, out, data=data, frames=frames,
-                             span=(math.radians(start), math.radians(stop)), source=mech, sweep=sweep)
-    console.print(f"wrote {path}", highlight=False)
+    notes: list[str] = []
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=err_console, transient=True, disable=not progress) as bar:
+        tasks: dict[str, Any] = {}
+
+        def update(stage: str, done: int, total: int) -> None:
+            if stage not in tasks:
+                tasks[stage] = bar.add_task(_REPORT_STAGES.get(stage, stage), total=max(total, 1))
+            bar.update(tasks[stage], completed=done, total=max(total, 1))
+
+        path = plot.write_report(mechanism, out, data=data, frames=frames, step=math.radians(step),
+                                 span=(math.radians(start), math.radians(stop)), source=mech, sweep=sweep,
+                                 plotly=plotly, progress=update, notify=notes.append)
+    for line in notes:
+        console.print(line, highlight=False)
+    size = path.stat().st_size / 1e6
+    console.print(f"wrote {path} ({size:.1f} MB" + (", plotly.js inline)" if plotly == "inline" else ")"),
+                  highlight=False)
 
 
 # ---------------------------------------------------------------------- new
