@@ -22,7 +22,7 @@ LAYERS: dict[str, int] = {
     "errors": 1, "tolerances": 1, "version": 1,
     "geometry": 2,
     "model": 3,
-    "spec": 4, "families": 4, "checks": 4,
+    "spec": 4, "families": 4, "checks": 4, "assembly": 4,
     "position": 5,
     "kinematics": 6,
     "backends": 7,

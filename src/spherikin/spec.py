@@ -20,16 +20,19 @@ import math
 import re
 import types
 import typing
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, field_validator
+from pydantic.functional_validators import AfterValidator
 
+from .assembly import assemble
 from .checks import warn_degenerate
 from .errors import SpecError
-from .model import Joint, Mechanism, Output, unit_tuple
+from .model import Joint, Mechanism, Output, build_topology, unit_tuple
 
 FORMAT_VERSION = 1
 #: Largest accepted magnitude of an axis component (guards against overflow).
@@ -42,6 +45,32 @@ Number = Annotated[float, Strict()]
 Vector3 = Annotated[list[Number], Field(min_length=3, max_length=3)]
 
 
+def _direction(v: list[float]) -> list[float]:
+    if not all(math.isfinite(c) for c in v):
+        raise ValueError(f"expected finite numbers, got {v}")
+    if any(abs(c) > MAX_COMPONENT for c in v):
+        raise ValueError(f"expected components of magnitude <= {MAX_COMPONENT:g}, got {v}")
+    if math.sqrt(sum(c * c for c in v)) <= MIN_AXIS_NORM:
+        raise ValueError(f"expected a non-zero vector, got {v}")
+    return v
+
+
+def _check(ok: Callable[[Any], bool], expected: str) -> AfterValidator:
+    def check(v: Any) -> Any:
+        if not ok(v):  # NaN fails every comparison
+            raise ValueError(f"expected {expected}, got {v}")
+        return v
+
+    return AfterValidator(check)
+
+
+#: A sign (+1 or -1), an angle and an arc in degrees, a direction (a finite non-zero vector).
+Sign = Annotated[int, Strict(), _check(lambda v: v in (1, -1), "+1 or -1")]
+Degrees = Annotated[float, Strict(), _check(math.isfinite, "a finite number of degrees")]
+Arc = Annotated[float, Strict(), _check(lambda v: 0 <= v <= 180, "an arc from 0 to 180 degrees")]
+Direction = Annotated[Vector3, AfterValidator(_direction)]
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=False)
 
@@ -50,21 +79,13 @@ class JointSpec(_Strict):
     name: str = Field(min_length=1)
     type: Literal["revolute", "slider"]
     links: Annotated[list[str], Field(min_length=2, max_length=2)]
-    axis: Vector3
+    axis: Vector3 | None = None  # required unless the file gives dimensions
     at: Vector3 | None = None
 
     @field_validator("axis", "at")
     @classmethod
     def _finite_nonzero(cls, v: list[float] | None) -> list[float] | None:
-        if v is None:
-            return v
-        if not all(math.isfinite(c) for c in v):
-            raise ValueError(f"expected finite numbers, got {v}")
-        if any(abs(c) > MAX_COMPONENT for c in v):
-            raise ValueError(f"expected components of magnitude <= {MAX_COMPONENT:g}, got {v}")
-        if math.sqrt(sum(c * c for c in v)) <= MIN_AXIS_NORM:
-            raise ValueError(f"expected a non-zero vector, got {v}")
-        return v
+        return v if v is None else _direction(v)
 
 
 class InputSpec(_Strict):
@@ -77,6 +98,17 @@ class OutputSpec(_Strict):
     point: str | None = Field(default=None, min_length=1)
 
 
+class DimensionsSpec(_Strict):
+    """Dimensions instead of axes (:mod:`spherikin.assembly`); degrees."""
+
+    arcs: dict[str, dict[str, Arc]]
+    angles: dict[str, Degrees] = Field(default_factory=dict)
+    branches: dict[str, Sign] = Field(default_factory=dict)
+    sides: dict[str, Sign | list[Sign]] = Field(default_factory=dict)
+    guesses: dict[str, Degrees] = Field(default_factory=dict)
+    placement: dict[str, Direction] = Field(default_factory=dict)
+
+
 class MechanismSpec(_Strict):
     spherikin: int
     name: str = ""
@@ -86,6 +118,7 @@ class MechanismSpec(_Strict):
     joints: Annotated[list[JointSpec], Field(min_length=1)]
     inputs: list[InputSpec]
     output: OutputSpec
+    dimensions: DimensionsSpec | None = None
 
 
 def _path(loc: tuple[Any, ...]) -> str:
@@ -229,6 +262,7 @@ def _build(data: Any) -> Mechanism:
         spec = MechanismSpec.model_validate(data)
     except ValidationError as exc:
         raise _first_error(exc) from None
+    _check_axes_given(spec)
 
     links = spec.links
     seen: dict[str, int] = {}
@@ -239,7 +273,7 @@ def _build(data: Any) -> Mechanism:
     if spec.frame not in seen:
         raise SpecError(f"unknown link {spec.frame!r}; links are {links}", "frame")
     joint_names: dict[str, int] = {}
-    joints = []
+    pairs: list[tuple[str, str]] = []
     for k, js in enumerate(spec.joints):
         where = f"joints[{k}]"
         if js.name in joint_names:
@@ -250,19 +284,15 @@ def _build(data: Any) -> Mechanism:
                 raise SpecError(f"unknown link {ln!r}; links are {links}", f"{where}.links[{m}]")
         if js.links[0] == js.links[1]:
             raise SpecError(f"joint joins link {js.links[0]!r} to itself", f"{where}.links")
-        axis = unit_tuple(js.axis)
-        at = None
-        if js.at is not None:
-            if js.type != "slider":
-                raise SpecError("'at' is only for slider joints", f"{where}.at")
-            at = unit_tuple(js.at)
-        joints.append(Joint(js.name, js.type, (js.links[0], js.links[1]), axis, at))  # type: ignore[arg-type]
+        if js.at is not None and js.type != "slider":
+            raise SpecError("'at' is only for slider joints", f"{where}.at")
+        pairs.append((js.links[0], js.links[1]))
 
     # connectivity
     adjacency: dict[str, set[str]] = {name: set() for name in links}
-    for j in joints:
-        adjacency[j.links[0]].add(j.links[1])
-        adjacency[j.links[1]].add(j.links[0])
+    for a, b in pairs:
+        adjacency[a].add(b)
+        adjacency[b].add(a)
     reached = {spec.frame}
     stack = [spec.frame]
     while stack:
@@ -299,39 +329,56 @@ def _build(data: Any) -> Mechanism:
     if point is not None:
         if point not in joint_names:
             raise SpecError(f"unknown joint {point!r}; joints are {list(joint_names)}", "output.point")
-        if spec.output.link not in joints[joint_names[point]].links:
+        if spec.output.link not in pairs[joint_names[point]]:
             raise SpecError(
                 f"joint {point!r} is not on the output link {spec.output.link!r}", "output.point"
             )
 
-    mech = Mechanism(
-        name=spec.name,
-        description=spec.description,
-        frame=spec.frame,
-        links=tuple(links),
-        joints=tuple(joints),
-        inputs=tuple(inputs),
-        output=Output(spec.output.link, spec.output.reference, point),
-    )
-    _check_inputs_form_no_loop(mech)
-    dof = mech.gruebler_dof
+    tree = set(build_topology(spec.frame, tuple(links), tuple(pairs), tuple(joint_names[n] for n in inputs)).tree)
+    for k, name in enumerate(inputs):
+        if joint_names[name] not in tree:
+            raise SpecError("the input joints close a loop among themselves; they cannot all be driven", f"inputs[{k}]")
+    dof = 3 * (len(links) - 1) - 2 * len(pairs)
     if dof < 1:
         raise SpecError(
             f"the mechanism has spherical Gruebler mobility {dof} (3 (L - 1) - 2 J with L = {len(links)}, "
-            f"J = {len(joints)}); a mechanism needs at least 1",
+            f"J = {len(pairs)}); a mechanism needs at least 1",
             "joints",
         )
     if len(inputs) != dof:
         raise SpecError(f"expected {dof} input(s) for a mechanism of mobility {dof}, got {len(inputs)}", "inputs")
-    return mech
+
+    axes, ats = _pose(spec, inputs)
+    joints = tuple(Joint(js.name, js.type, pair, axis, at)  # type: ignore[arg-type]
+                   for js, pair, axis, at in zip(spec.joints, pairs, axes, ats))
+    return Mechanism(name=spec.name, description=spec.description, frame=spec.frame, links=tuple(links),
+                     joints=joints, inputs=tuple(inputs), output=Output(spec.output.link, spec.output.reference, point))
 
 
-def _check_inputs_form_no_loop(mech: Mechanism) -> None:
-    topo = mech.topology
-    tree = set(topo.tree)
-    for k, idx in enumerate(mech.input_indices):
-        if idx not in tree:
-            raise SpecError("the input joints close a loop among themselves; they cannot all be driven", f"inputs[{k}]")
+def _check_axes_given(spec: MechanismSpec) -> None:
+    """Every joint has an axis, or the file has dimensions and no joint has one."""
+    for k, js in enumerate(spec.joints):
+        if spec.dimensions is None and js.axis is None:
+            raise SpecError("required field is missing", f"joints[{k}].axis")
+        if spec.dimensions is not None and js.axis is not None:
+            raise SpecError("a file with dimensions gives no axes (they are assembled from the dimensions); remove "
+                            "the axis, or the dimensions", f"joints[{k}].axis")
+        if spec.dimensions is not None and js.at is not None:
+            raise SpecError("a file with dimensions gives no 'at' (a slider's block pin is assembled: the block's "
+                            "first other joint, brought onto the guide)", f"joints[{k}].at")
+
+
+Vec = tuple[float, float, float]
+
+
+def _pose(spec: MechanismSpec, inputs: list[str]) -> tuple[list[Vec], list[Vec | None]]:
+    """The joints' axes and slider points: as written, or assembled from the dimensions."""
+    if spec.dimensions is None:
+        return ([unit_tuple(js.axis) for js in spec.joints if js.axis is not None],
+                [None if js.at is None else unit_tuple(js.at) for js in spec.joints])
+    done = assemble(spec.frame, spec.links, [(js.name, js.type, (js.links[0], js.links[1])) for js in spec.joints],
+                    inputs, spec.dimensions.model_dump())
+    return ([unit_tuple(a.tolist()) for a in done.axes], [None if p is None else unit_tuple(p.tolist()) for p in done.at])
 
 
 def mechanism_as_dict(mech: Mechanism) -> dict[str, Any]:
