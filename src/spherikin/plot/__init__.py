@@ -7,7 +7,7 @@ here is imported by ``import spherikin``. Static figures use matplotlib's Agg ca
   arcs, labelled poles, optional Kennedy great circles, a singularity badge);
 * :func:`plane_figure` - the same on the reference plane x = 1 (the paper's Figs. 2-3);
 * :func:`map_figure`, :func:`sweep_figure` - from the Dataset of ``spherikin map`` and
-  ``spherikin sweep``;
+  ``spherikin sweep``; :func:`dataset_figure` also draws a Dataset of ``spherikin design``;
 * :func:`write_report` - one self-contained HTML page (plotly, inlined).
 
 Examples
@@ -199,7 +199,8 @@ def map_figure(dataset: Any, measure: str | None = None) -> Figure:
 
 
 def dataset_figure(dataset: Any, measure: str | None = None) -> Figure:
-    """Map (2-D) or sweep (1-D) figure of a Dataset, by its number of input dimensions."""
+    """Map (2-D) or sweep (1-D) figure of a Dataset, by its number of input dimensions; the
+    panels of a design Dataset (:func:`spherikin.plot.design_view.design_figure`)."""
     from .maps import dataset_figure as _dataset_figure
 
     return _dataset_figure(dataset, measure=measure)

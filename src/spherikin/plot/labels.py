@@ -39,8 +39,6 @@ PAD = 1.5
 GAP = 3.0
 #: A label whose box is farther than this (pixels) from its point gets a leader line.
 LEADER_MIN = 7.0
-#: How many moves the check (step 3) made in the last :func:`place_labels`.
-LAST_REPAIRS = 0
 #: Characters per line of a merged label before it wraps.
 WRAP = 12
 
@@ -229,8 +227,7 @@ def place_labels(fig: Figure, overlay: Any, labels: Sequence[PendingLabel], mark
                     iter_lim=ADJUST_ITERATIONS, ensure_inside_axes=True, expand=(1.12, 1.3),
                     force_text=(0.2, 0.3), force_static=(0.2, 0.3), force_pull=(0.02, 0.02),
                     prevent_crossings=False, max_move=(6, 6))
-    global LAST_REPAIRS
-    LAST_REPAIRS = _repair(fig, labels, texts, markers, region, renderer)
+    _repair(fig, labels, texts, markers, region, renderer)
     _leaders(overlay, labels, texts, renderer)
     return texts
 
