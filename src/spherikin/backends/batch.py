@@ -149,6 +149,13 @@ def analyze_poses(
     axes = np.asarray(axes, dtype=float)
     batch = axes.shape[:-2]
     flat = axes.reshape(-1, *axes.shape[-2:])
+    n_in = len(mech.inputs)
+    # at most len(flat) poses assemble: where that many do not make the compiled kernel
+    # run, the assembled ones do not either
+    if use_compiled(mech, len(flat), engine):
+        done = _analyze_compiled(mech, flat, tol, chunk, engine, signed)
+        if done is not None:
+            return {k: v.reshape(*batch, *v.shape[1:]) for k, v in done.items()}
     ok = np.all(np.isfinite(flat), axis=(-1, -2))
     names = ["ratio", *(f"ratio_{n}" for n in mech.inputs if len(mech.inputs) > 1),
              *(f"measure_{m}" for m in measure_names(mech))]
@@ -157,38 +164,54 @@ def analyze_poses(
     result: dict[str, NDArray[Any]] = {n: np.full(flat.shape[0], np.nan) for n in names}
     result["type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
     result["paper_type"] = np.full(flat.shape[0], NOT_ASSEMBLED, dtype=np.int8)
-    n_in = len(mech.inputs)
     w_all = np.full((flat.shape[0], 3, n_in), np.nan) if signed else None
     f2_all = np.full(flat.shape[0], np.nan) if signed else None
     idx = np.nonzero(ok)[0]
-    fast = use_compiled(mech, len(idx), engine)
-    step = max(1, chunk) * (16 if fast else 1)
-    for start in range(0, len(idx), step):
-        part = idx[start:start + step]
-        rest = part
-        if fast:
-            k, w, f2, cert = compiled.analysis_kernel(mech, flat[part], tol)
-            good = part[cert]
-            for name, value in k.items():
-                result[name][good] = value[cert]
-            if signed:
-                w_all[good] = w[cert]  # type: ignore[index]
-                f2_all[good] = f2[cert]  # type: ignore[index]
-            rest = part[~cert]
-        if len(rest):
-            with np.errstate(invalid="ignore", divide="ignore"):
-                k = _kernel(mech, flat[rest], tol)
-                for name, value in k.items():
-                    result[name][rest] = value
-                if signed:
-                    w_all[rest] = output_velocities(mech, flat[rest])  # type: ignore[index]
-                    f2_all[rest] = type_ii_measure(mech, flat[rest])  # type: ignore[index]
+    _reference_into(mech, flat, idx, tol, chunk, result, w_all, f2_all)
     result["assembled"] = ok
     out = {k: v.reshape(batch) for k, v in result.items()}
     if signed:
         out["W"] = w_all.reshape(*batch, 3, n_in)  # type: ignore[union-attr]
         out["f_II"] = f2_all.reshape(batch)  # type: ignore[union-attr]
     return out
+
+
+def _reference_into(mech: Mechanism, flat: FloatArray, idx: NDArray[np.intp], tol: float, chunk: int,
+                    result: dict[str, NDArray[Any]], w_all: FloatArray | None, f2_all: FloatArray | None) -> None:
+    """The reference analysis of poses flat[idx], `chunk` at a time, into the arrays of
+    `result` (and W, f_II where given)."""
+    step = max(1, chunk)
+    for start in range(0, len(idx), step):
+        part = idx[start:start + step]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            k = _kernel(mech, flat[part], tol)
+            for name, value in k.items():
+                result[name][part] = value
+            if w_all is not None:
+                w_all[part] = output_velocities(mech, flat[part])
+            if f2_all is not None:
+                f2_all[part] = type_ii_measure(mech, flat[part])
+
+
+def _analyze_compiled(mech: Mechanism, flat: FloatArray, tol: float, chunk: int, engine: str,
+                      signed: bool) -> dict[str, NDArray[Any]] | None:
+    """analyze_poses by the compiled kernel, which writes the variables in place (poses
+    that do not assemble included: NaN and -1); the poses it does not certify are
+    recomputed by the reference. None where `engine` is "auto" and fewer than
+    ``compiled.MIN_BATCH`` poses assemble (the reference then runs alone)."""
+    vals, codes, w, cert, ok = compiled.run_kernel(mech, flat, tol, want_w=signed)
+    if engine == "auto" and not use_compiled(mech, int(np.count_nonzero(ok)), engine):
+        return None
+    result = compiled.result_dict(mech, vals, codes)
+    f2 = vals[compiled.ROW_F_II]
+    rest = np.flatnonzero(~cert)
+    if len(rest):
+        _reference_into(mech, flat, rest, tol, chunk, result, w if signed else None, f2 if signed else None)
+    result["assembled"] = ok
+    if signed:
+        result["W"] = w
+        result["f_II"] = f2
+    return result
 
 
 def pose_velocities(mech: Mechanism, axes: FloatArray, tol: float = TOL) -> FloatArray:

@@ -1,25 +1,25 @@
-"""The compiled executor of the analysis plan: pose by pose, in parallel, no temporaries.
+"""The compiled executor of the analysis plan: blocks of poses, one pose per SIMD lane.
 
-Profile (``benchmarks/profile_kernel.py``): the NumPy kernels of
-:mod:`spherikin.backends.reference` spend three quarters of their time in batched
-``numpy.linalg.svd`` calls on tiny matrices (four per pose of a four-bar: the null space
-of the loop equations and three for the rank truth), whose per-matrix LAPACK overhead
-dominates, and the rest in (..., 3) temporaries; the dyad closed form of
-:mod:`spherikin.position` likewise in einsum/matmul on (..., 3, 3) stacks. Here the
-same computations run pose by pose in compiled loops (numba), with no temporaries:
+The NumPy kernels of :mod:`spherikin.backends.reference` spend most of their time in
+batched ``numpy.linalg.svd`` calls on tiny matrices (four per pose of a four-bar) and in
+(..., 3) temporaries. Here the same computations run in compiled loops (numba) over
+blocks of :data:`BLOCK` poses in structure-of-arrays form (:mod:`spherikin.backends.lanes`,
+:mod:`spherikin.backends.linalg`): every step is a loop over the plan's tables around a
+loop over the block's poses, which compiles to vector instructions; the blocks run in
+parallel. :func:`analysis_kernel` gives the ratio, every measure, the rank truth and the
+types, for any mechanism with the spherical Gruebler count (any topology; the plan is
+built from the model), and the signed-measure data of :mod:`spherikin.sweeps` (W and
+det([C; E])). The compiled closed form of the poses is :mod:`spherikin.backends.closed_form`.
 
-* :func:`analysis_kernel`: ratio, every measure, rank truth, types, for any mechanism
-  with the spherical Gruebler count (any topology; the plan is built from the model),
-  and the signed-measure data of :mod:`spherikin.sweeps` (W and det([C; E])).
-
-The linear algebra is that of :mod:`spherikin.backends.linalg`; the compiled closed form
-of the poses is :mod:`spherikin.backends.closed_form`. Each pose is *certified*: the kernel
-flags a pose where sigma_min([C; e_in]) <= ``CERTIFY`` (near a jump of the
-instantaneous dof or an idle motion, where the NumPy kernel's decisions on singular
-values matter); flagged poses are recomputed by the NumPy kernel, so the results equal
-it to rounding everywhere. Without numba installed everything falls back to NumPy.
+Each pose is *certified*: the kernel flags a pose where sigma_min([C; e_in]) <= ``CERTIFY``
+(near a jump of the instantaneous dof or an idle motion, where the NumPy kernel's
+decisions on singular values matter); flagged poses are recomputed by the NumPy kernel,
+so the results equal it to rounding everywhere. For the sub-mechanisms of an n-dof
+mechanism only the decisions rank <= tol are needed (their ratios): where the lower
+bound sigma_min(M) >= |det M| / ||M||_F^(J-1) decides them, the singular values are
+computed for none but the poses it leaves open. Without numba everything falls back to
+NumPy.
 """
-
 
 from __future__ import annotations
 
@@ -32,27 +32,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Mechanism
-from ..tolerances import CERTIFY, KENNEDY_TOL
+from ..tolerances import CERTIFY
 from .closed_form import closed_form_poses, file_mode, mode_signs
-from .jit import (
-    HAVE_NUMBA,
-    MIN_BATCH,
-    SERIAL_BELOW,
-    njit,
-    prange,
-    set_shell,
-    shell_sign,
-    sine3,
-    ssine,
-    triple_normal,
-)
-from .linalg import _householder, _rank_measure, _to_q_basis
+from .jit import HAVE_NUMBA, MIN_BATCH, SERIAL_BELOW, njit, prange
+from .lanes import kennedy_lanes, lane_sine, pole_lanes, relation_lanes
+from .linalg import qr_lanes, rank_lanes, reflect_lanes
 from .plan import AnalysisPlan, analysis_plan
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["HAVE_NUMBA", "MIN_BATCH", "analysis_kernel", "available", "closed_form_poses", "file_mode",
-           "mode_signs", "plan_tables"]
+__all__ = ["BLOCK", "HAVE_NUMBA", "MIN_BATCH", "analysis_kernel", "available", "closed_form_poses", "file_mode",
+           "mode_signs", "plan_tables", "run_kernel"]
 
 @lru_cache(maxsize=64)
 def plan_tables(plan: AnalysisPlan) -> tuple[Any, ...] | None:
@@ -103,402 +93,325 @@ def available(mech: Mechanism) -> bool:
 
 
 # ====================================================================== compiled kernel
-#: Columns of a sub-mechanism's row of one pose inside the kernel (the results of one
-#: single-dof kernel); the kernel returns the first and the three W columns.
-SUB_FIELDS = ("ratio", "measure_8a", "measure_8b", "measure_9a", "measure_9b", "rank_I", "rank_II", "type",
-              "paper_type", "undetermined", "P_ok_x", "P_ok_y", "P_ok_z", "W_x", "W_y", "W_z", "x_in")
-N_SUB = 4
-
-
-@njit(inline="always")
-def _relative_velocity(path: Any, a: int, b: int, x: Any, ax: Any) -> tuple[float, float, float]:  # pragma: no cover
-    """Angular velocity of link a relative to link b for joint rates x (the velocity map
-    of :func:`spherikin.kinematics.velocity.link_velocity_map`)."""
-    w0 = w1 = w2 = 0.0
-    for j in range(ax.shape[0]):
-        coef = (path[a, j] - path[b, j]) * x[j]
-        w0 += coef * ax[j, 0]
-        w1 += coef * ax[j, 1]
-        w2 += coef * ax[j, 2]
-    return w0, w1, w2
+#: Poses of one block (the lanes of the structure-of-arrays steps).
+BLOCK = 128
+#: Rows of the kernel's float output: ratio, the four measures, rank_I, rank_II, f_II,
+#: then (n-dof) the ratio of each sub-mechanism.
+ROW_RATIO, ROW_RANK_I, ROW_RANK_II, ROW_F_II, ROW_SUB = 0, 5, 6, 7, 8
+#: Columns of a sub-mechanism's row of one pose inside the kernel: those of
+#: :func:`spherikin.backends.lanes.relation_lanes`, then rank_I, rank_II.
+S_RANK_I, S_RANK_II = 16, 17
 
 
 @njit
-def _fill_constraints(ax: Any, s: int, loops: Any, locked: Any, n_locked: int, a: Any,
-                      transpose: bool) -> int:  # pragma: no cover
-    """Rows of [loop equations; locked selector] of sub s into a (or its transpose)."""
+def _fill_constraints(nb: int, ax: Any, s: int, loops: Any, locked: Any, n_locked: int, a: Any) -> int:  # pragma: no cover
+    """C^T of sub s (loop equations and the locked selector rows) into a[:J, :m, e]."""
     n_j = ax.shape[0]
     n_loops = loops.shape[0]
     for j in range(n_j):
         for k in range(n_loops):
             for c in range(3):
-                v = loops[k, j] * ax[j, c]
-                if transpose:
-                    a[j, 3 * k + c] = v
-                else:
-                    a[3 * k + c, j] = v
+                coef = loops[k, j]
+                for e in range(nb):
+                    a[j, 3 * k + c, e] = coef * ax[j, c, e]
         for r in range(n_locked):
             v = 1.0 if locked[s, r] == j else 0.0
-            if transpose:
-                a[j, 3 * n_loops + r] = v
-            else:
-                a[3 * n_loops + r, j] = v
+            for e in range(nb):
+                a[j, 3 * n_loops + r, e] = v
     return 3 * n_loops + n_locked
 
 
-
-
 @njit
-def _whole_rank(ax: Any, loops: Any, inputs: Any, o_link: int, k_link: int, path: Any, ct: Any, vs: Any,
-                vnorm: Any, xr: Any, g: Any, w: Any, v: Any, pw: Any, res: Any) -> bool:  # pragma: no cover
-    """Rank truth of the whole n-dof mechanism: res[0] = rank_I, res[1] = rank_II."""
+def _output_rows(nb: int, ax: Any, path: Any, o_link: int, k_link: int, xr: Any) -> None:  # pragma: no cover
+    """xr[0..2, :, e]: the output map (omega of o relative to k per joint rate)."""
     n_j = ax.shape[0]
-    n_loops = loops.shape[0]
-    n_in = inputs.shape[0]
-    m_rows = 3 * n_loops
-    for j in range(n_j):
-        for k in range(n_loops):
-            for c in range(3):
-                ct[j, 3 * k + c] = loops[k, j] * ax[j, c]
-    _householder(ct, n_j, m_rows, vs, vnorm)
-    for r in range(n_in):
-        for j in range(n_j):
-            xr[r, j] = 1.0 if inputs[r] == j else 0.0
-    _to_q_basis(xr, n_in, n_j, m_rows, vs, vnorm)
-    rank_ii = _rank_measure(ct, m_rows, n_j, xr, n_in, g, w, v, pw)
-    if not rank_ii > CERTIFY:
-        return False
     for j in range(n_j):
         coef = path[o_link, j] - path[k_link, j]
         for c in range(3):
-            xr[c, j] = coef * ax[j, c]
-    _to_q_basis(xr, 3, n_j, m_rows, vs, vnorm)
-    res[0] = _rank_measure(ct, m_rows, n_j, xr, 3, g, w, v, pw)
-    res[1] = rank_ii
-    return True
+            for e in range(nb):
+                xr[c, j, e] = coef * ax[j, c, e]
 
 
 @njit
-def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: Any, prim: Any, n_prim: Any,
-                   steps: Any, n_steps: Any, cand: Any, n_cand: Any, locked: Any, info: Any, loops: Any, path: Any,
-                   inputs: Any, o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
-                   out: Any, sub_out: Any, ok: Any) -> None:  # pragma: no cover
-    """Poses blk, blk + n_blocks, ... (serial): out[e] = [ratio, m_1, m_2, m_3, m_4, rank_I,
-    rank_II, type, paper_type, f_II] (1-dof: measures 8a, 8b, 9a, 9b; n-dof: 1a, 1b, 2, 3);
-    sub_out[e, s] = SUB_FIELDS of each single-input sub-mechanism."""
-    n = axes.shape[0]
+def _analyze_block(start: int, stop: int, axes: Any, dummy: Any, classes: Any, n_nodes: Any, prim: Any,
+                   n_prim: Any, steps: Any, n_steps: Any, cand: Any, n_cand: Any, locked: Any, info: Any,
+                   loops: Any, path: Any, inputs: Any, o_link: int, k_link: int, pairs2: Any, triples: Any,
+                   tol: float, paper_applies: bool, vals: Any, codes: Any, w_out: Any, cert: Any,
+                   assembled: Any) -> None:  # pragma: no cover
+    """Poses start..stop-1, block by block (serial). vals[:, e]: ratio, m_1..m_4 (1-dof:
+    measures 8a, 8b, 9a, 9b; n-dof: 1a, 1b, 2, 3), rank_I, rank_II, f_II, then the ratio
+    of each sub-mechanism (n-dof); codes[:, e]: type, paper_type; w_out[e]: W (where
+    w_out has a row per pose); cert[e]: False where the reference must recompute the
+    pose; assembled[e]: its axes are finite (else NaN and -1)."""
+    B = BLOCK
     n_j = axes.shape[1]
     n_sub = info.shape[0]
     n_loops = loops.shape[0]
+    n_in = inputs.shape[0]
+    want_w = w_out.shape[0] == axes.shape[0]
     nn = 1
     for s in range(n_sub):
         nn = max(nn, n_nodes[s])
     mc = max(cand.shape[2], 1)
-    geo = np.empty((nn, nn, 3))
-    wt = np.zeros((nn, nn))
-    normals = np.empty((mc, 3))
-    cw = np.empty(mc)
-    x = np.empty(3)
-    ct = np.empty((n_j, n_j))
-    vs = np.zeros((n_j + 3, n_j + 3))
-    vnorm = np.zeros(n_j + 3)
-    x1 = np.empty(n_j)
-    poles = np.empty((6, 3))
-    pairs = np.empty((6, 2), dtype=np.int64)
-    n_a = np.empty(3)
-    n_b = np.empty(3)
-    n_c = np.empty(3)
-    n_d = np.empty(3)
-    a2 = np.empty((n_j + 3, n_j))
-    wmat = np.empty((n_j, n_j))
-    res = np.empty(17)
-    rr = np.empty(2)
-    p = np.empty((n_sub, 3))
-    subres = np.empty((n_sub, 17))
-    xr = np.empty((max(3, inputs.shape[0]), n_j))
-    tv = np.empty(n_j + 3)
-    tp = np.empty(n_j + 3)
-    for e in range(blk, n, n_blocks):
-        ax = axes[e]
-        good = True
+    ax = np.empty((n_j, 3, B))
+    fin = np.empty(B, dtype=np.bool_)
+    geo = np.empty((nn, nn, 3, B))
+    wt = np.empty((nn, nn, B))
+    normals = np.empty((mc, 3, B))
+    cw = np.empty((mc, B))
+    best = np.empty((5, B))
+    ct = np.empty((n_j, n_j, B))
+    vs = np.zeros((n_j, n_j, B))
+    vnorm = np.zeros((n_j, B))
+    count = np.empty(B, dtype=np.int64)
+    d = np.empty(B)
+    f = np.empty(B)
+    x1 = np.empty((1, n_j, B))
+    poles = np.empty((6, 3, B))
+    det_r = np.empty(B)
+    scale = np.empty(B)
+    subres = np.empty((n_sub, 18, B))
+    n_x = max(3, n_in)
+    xr = np.empty((n_x, n_j, B))
+    g = np.empty((n_j, n_j, B))
+    v = np.empty((n_j, B))
+    pw = np.empty((n_j, B))
+    sc = np.empty((8, B))
+    lam = np.empty(B)
+    state = np.empty(B, dtype=np.int64)
+    wj = np.empty((n_j + n_x + 3, n_j))
+    lanes = np.empty(B, dtype=np.int64)
+    sig = np.empty(B)
+    good = np.empty(B, dtype=np.bool_)
+    rr = np.empty((2, B))
+    # per sub: the squared Frobenius norm of C (rows of unit axes and selector rows)
+    frob = np.empty(n_sub)
+    for s in range(n_sub):
+        frob[s] = float(info[s, 7])
+        for k in range(n_loops):
+            for j in range(n_j):
+                frob[s] += loops[k, j] * loops[k, j]
+    for e0 in range(start, stop, B):
+        nb = min(B, stop - e0)
+        for e in range(nb):
+            fin[e] = True
+        for j in range(n_j):
+            for c in range(3):
+                for e in range(nb):
+                    val = axes[e0 + e, j, c]
+                    fin[e] = fin[e] and abs(val) < np.inf
+        for j in range(n_j):
+            for c in range(3):
+                for e in range(nb):
+                    ax[j, c, e] = axes[e0 + e, j, c] if fin[e] else dummy[j, c]
+        for e in range(nb):
+            good[e] = True
         for s in range(n_sub):
             # ---- one single-dof (sub-)mechanism: reference.single_dof_kernel
-            n_j = ax.shape[0]
-            nn = n_nodes[s]
-            # ---- the Kennedy construction of the plan, as kinematics.poles.kennedy_poles:
-            # each pole by the pair of candidate circles of largest propagated weight
-            # (a joint axis weighs 1; a circle the sine of its two poles times the lesser
-            # weight; an intersection the sine of its circles times the lesser circle); a
-            # retry step keeps the first pass's pole unless it is better conditioned
-            for a in range(nn):
-                for b in range(nn):
-                    geo[a, b, 0] = geo[a, b, 1] = geo[a, b, 2] = np.nan
-                    wt[a, b] = 0.0
-            for t in range(n_prim[s]):
-                a, b, j = prim[s, t, 0], prim[s, t, 1], prim[s, t, 2]
-                sg = shell_sign(ax[j, 0], ax[j, 1], ax[j, 2])
-                for c in range(3):
-                    v = ax[j, c] * sg + 0.0
-                    geo[a, b, c] = v
-                    geo[b, a, c] = v
-                wt[a, b] = wt[b, a] = 1.0
-            for t in range(n_steps[s]):
-                a, b, retry = steps[s, t, 0], steps[s, t, 1], steps[s, t, 2] == 1
-                m = n_cand[s, t]
-                for u in range(m):
-                    c = cand[s, t, u]
-                    x[0] = geo[a, c, 1] * geo[c, b, 2] - geo[a, c, 2] * geo[c, b, 1]
-                    x[1] = geo[a, c, 2] * geo[c, b, 0] - geo[a, c, 0] * geo[c, b, 2]
-                    x[2] = geo[a, c, 0] * geo[c, b, 1] - geo[a, c, 1] * geo[c, b, 0]
-                    ln = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-                    if ln > KENNEDY_TOL and np.isfinite(ln):
-                        normals[u, 0], normals[u, 1], normals[u, 2] = x[0] / ln, x[1] / ln, x[2] / ln
-                    else:
-                        normals[u, 0] = normals[u, 1] = normals[u, 2] = np.nan
-                    cw[u] = (0.0 if np.isnan(ln) else ln) * min(wt[a, c], wt[c, b])
-                bq = 0.0
-                bw = 0.0
-                b0 = b1 = b2 = np.nan
-                for u in range(m):
-                    for v in range(u + 1, m):
-                        x[0] = normals[u, 1] * normals[v, 2] - normals[u, 2] * normals[v, 1]
-                        x[1] = normals[u, 2] * normals[v, 0] - normals[u, 0] * normals[v, 2]
-                        x[2] = normals[u, 0] * normals[v, 1] - normals[u, 1] * normals[v, 0]
-                        q = math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
-                        if np.isnan(q):
-                            q = 0.0
-                        w_ = q * min(cw[u], cw[v])
-                        if w_ > bw:
-                            bq = q
-                            bw = w_
-                            b0, b1, b2 = x[0], x[1], x[2]
-                if bq > KENNEDY_TOL:
-                    sg = shell_sign(b0 / bq, b1 / bq, b2 / bq)
-                    p0, p1, p2 = b0 / bq * sg + 0.0, b1 / bq * sg + 0.0, b2 / bq * sg + 0.0
-                else:
-                    p0 = p1 = p2 = np.nan
-                    bw = 0.0
-                if not (retry and not np.isnan(geo[a, b, 0]) and wt[a, b] >= bw):
-                    geo[a, b, 0], geo[a, b, 1], geo[a, b, 2] = p0, p1, p2
-                    wt[a, b] = bw
-                for c in range(3):
-                    geo[b, a, c] = geo[a, b, c]
-                wt[b, a] = wt[a, b]
+            kennedy_lanes(s, nb, ax, n_nodes[s], prim, n_prim, steps, n_steps, cand, n_cand, geo, wt, normals, cw,
+                          best)
             joint, li, lf, lo, lk = info[s, 0], info[s, 1], info[s, 2], info[s, 3], info[s, 4]
             same_fk, n_locked = info[s, 5] == 1, info[s, 7]
-            # null space of C ((J - 1) x J): Householder QR of C^T
-            m_rows = _fill_constraints(ax, s, loops, locked, n_locked, ct, True)
-            count = _householder(ct, n_j, m_rows, vs, vnorm)
-            # (no dof jump: sigma_{J-1}(C) >= sigma_min([C; e_in]) by interlacing, and the
-            # latter is certified below)
-            det_r = 1.0
+            # null space of C ((J - 1) x J): Householder QR of C^T (no dof jump:
+            # sigma_{J-1}(C) >= sigma_min([C; e_in]) by interlacing, certified below)
+            m_rows = _fill_constraints(nb, ax, s, loops, locked, n_locked, ct)
+            qr_lanes(ct, n_j, m_rows, nb, vs, vnorm, count, d, f)
+            for e in range(nb):
+                det_r[e] = 1.0
             for i in range(m_rows):
-                det_r *= ct[i, i]
+                for e in range(nb):
+                    det_r[e] *= ct[i, i, e]
             for j in range(n_j):
-                x1[j] = 0.0
-            x1[n_j - 1] = 1.0
-            for k in range(m_rows - 1, -1, -1):
-                if vnorm[k] == 0.0:
-                    continue
-                d = 0.0
-                for i in range(k, n_j):
-                    d += vs[k, i] * x1[i]
-                f = 2.0 * d / vnorm[k]
-                for i in range(k, n_j):
-                    x1[i] -= f * vs[k, i]
-            # the cofactor vector x = det([C; q^T]) q = det(Q) det(R) q
-            scale = det_r * (-1.0 if count % 2 == 1 else 1.0)
-            pairs[0, 0], pairs[0, 1] = li, lf
-            pairs[1, 0], pairs[1, 1] = lo, lk
-            pairs[2, 0], pairs[2, 1] = lo, li
-            pairs[3, 0], pairs[3, 1] = lo, lf
-            pairs[4, 0], pairs[4, 1] = li, lk
-            pairs[5, 0], pairs[5, 1] = lk, lf
+                val = 1.0 if j == n_j - 1 else 0.0
+                for e in range(nb):
+                    x1[0, j, e] = val
+            reflect_lanes(x1, 0, n_j, m_rows, nb, vs, vnorm, d, f, True)
+            # the cofactor motion det([C; q^T]) q = det(Q) det(R) q
+            for e in range(nb):
+                scale[e] = det_r[e] * (-1.0 if count[e] % 2 == 1 else 1.0)
+            # the six poles P_if, P_ok, P_oi, P_of, P_ik, P_kf
             for t in range(6):
                 if t >= 4 and same_fk:
                     continue
-                a, b = pairs[t, 0], pairs[t, 1]
-                ca, cb = classes[s, a], classes[s, b]
-                if ca == cb:
-                    poles[t, 0] = poles[t, 1] = poles[t, 2] = np.nan
-                    continue
-                if not np.isnan(geo[ca, cb, 0]):
-                    poles[t, 0], poles[t, 1], poles[t, 2] = geo[ca, cb, 0], geo[ca, cb, 1], geo[ca, cb, 2]
-                    continue
-                w0, w1, w2 = _relative_velocity(path, a, b, x1, ax)
-                n1 = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-                if n1 > tol:
-                    set_shell(poles[t], w0 / n1, w1 / n1, w2 / n1)
+                if t == 0:
+                    a, b = li, lf
+                elif t == 1:
+                    a, b = lo, lk
+                elif t == 2:
+                    a, b = lo, li
+                elif t == 3:
+                    a, b = lo, lf
+                elif t == 4:
+                    a, b = li, lk
                 else:
-                    poles[t, 0] = poles[t, 1] = poles[t, 2] = np.nan
+                    a, b = lk, lf
+                pole_lanes(nb, ax, path, a, b, classes[s, a], classes[s, b], x1[0], geo, tol, poles, t)
             if same_fk:
                 for c in range(3):
-                    poles[4, c] = poles[0, c]
-                    poles[5, c] = np.nan
-            p_if, p_ok, p_oi, p_of, p_ik, p_kf = poles[0], poles[1], poles[2], poles[3], poles[4], poles[5]
-            triple_normal(p_oi, p_if, p_of, n_a)
-            if same_fk:
-                a_ = ssine(p_if, p_oi, n_a)
-                b_ = ssine(p_of, p_oi, n_a)
-            else:
-                triple_normal(p_of, p_ok, p_kf, n_b)
-                triple_normal(p_if, p_ik, p_kf, n_c)
-                triple_normal(p_oi, p_ik, p_ok, n_d)
-                f10 = ssine(p_if, p_oi, n_a)
-                f11 = ssine(p_of, p_kf, n_b)
-                f12 = ssine(p_of, p_oi, n_a)
-                f13 = ssine(p_ok, p_kf, n_b)
-                f20 = ssine(p_if, p_kf, n_c)
-                f21 = ssine(p_ik, p_oi, n_d)
-                f22 = ssine(p_ik, p_kf, n_c)
-                f23 = ssine(p_ok, p_oi, n_d)
-                q1 = min(abs(f10), abs(f11), abs(f12), abs(f13))
-                if np.isnan(f10) or np.isnan(f11) or np.isnan(f12) or np.isnan(f13):
-                    q1 = -1.0
-                q2 = min(abs(f20), abs(f21), abs(f22), abs(f23))
-                if np.isnan(f20) or np.isnan(f21) or np.isnan(f22) or np.isnan(f23):
-                    q2 = -1.0
-                if q1 >= q2:
-                    a_, b_ = f10 * f11, f12 * f13
-                else:
-                    a_, b_ = f20 * f21, f22 * f23
-            in_sign = shell_sign(ax[joint, 0], ax[joint, 1], ax[joint, 2])
-            ratio_poles = np.nan
-            if (not np.isnan(b_)) and abs(b_) > tol and not np.isnan(a_):
-                ratio_poles = a_ / b_ * in_sign
-            thetadot = x1[joint]
-            o0, o1, o2 = _relative_velocity(path, o_link, k_link, x1, ax)
-            pk0 = 0.0 if np.isnan(p_ok[0]) else p_ok[0]
-            pk1 = 0.0 if np.isnan(p_ok[1]) else p_ok[1]
-            pk2 = 0.0 if np.isnan(p_ok[2]) else p_ok[2]
-            w_ok = o0 * pk0 + o1 * pk1 + o2 * pk2
-            ratio_velocity = w_ok / thetadot if abs(thetadot) > tol else np.nan
-            m8a = sine3(p_of, p_if)
-            m8b = sine3(p_oi, p_ik)
-            m9a = sine3(p_ok, p_ik)
-            m9b = sine3(p_oi, p_of)
-            undetermined = np.isnan(p_if[0]) or np.isnan(p_ok[0]) or np.isnan(p_oi[0]) or np.isnan(p_of[0])
-            if not same_fk:
-                undetermined = undetermined or np.isnan(p_ik[0]) or np.isnan(p_kf[0])
-            if same_fk:
-                paper_i = m8b <= tol
-                paper_ii = m9b <= tol
-            else:
-                paper_i = m8a <= tol or m8b <= tol
-                paper_ii = m9a <= tol or m9b <= tol
-            paper_i = paper_i or undetermined
-            paper_ii = paper_ii or undetermined
-            # rank truth: [C; e_in] (square; certified idle-free where its sigma_min is not
-            # small) and [C; output map], in the basis of the QR of C^T above. A
-            # sub-mechanism of an n-dof mechanism needs only the decisions rank <= tol
-            # (its ratio): where the lower bound sigma_min(M) >= |det M| / ||M||_F^(J-1)
-            # decides them (det [C; e_in] and det [C; row of the output map] are components
-            # of the cofactor motion), the singular values are not computed.
-            frob2 = float(n_locked)
-            for k in range(n_loops):
-                for j in range(n_j):
-                    frob2 += loops[k, j] * loops[k, j]
-            rank_ii = -1.0
-            rank_i = -1.0
+                    for e in range(nb):
+                        poles[4, c, e] = poles[0, c, e]
+                        poles[5, c, e] = np.nan
+            res = subres[s]
+            relation_lanes(nb, ax, path, joint, o_link, k_link, same_fk, tol, poles, x1[0], scale, res)
+            # rank truth: [C; e_in] (certified idle-free where its sigma_min is not small)
+            # and [C; output map], in the basis of the QR of C^T above. For a sub of an
+            # n-dof mechanism the bound |det M| / ||M||_F^(J-1) (det [C; e_in] and
+            # det [C; row of the output map] are components of the cofactor motion)
+            # decides rank <= tol where it can; its value then stands for the rank.
+            cnt = 0
+            for e in range(nb):
+                res[S_RANK_II, e] = -1.0
+                res[S_RANK_I, e] = -1.0
             if n_sub > 1:
-                b_ii = abs(det_r * x1[joint]) / (frob2 + 1.0) ** (0.5 * (n_j - 1))
-                if b_ii > CERTIFY:
-                    rank_ii = b_ii
+                root = math.sqrt(frob[s] + 1.0)
+                den = 1.0 + 1e-12
+                for _p in range(n_j - 1):
+                    den *= root
+                for e in range(nb):
+                    b_ii = abs(det_r[e] * x1[0, joint, e]) / den
+                    res[S_RANK_II, e] = b_ii if b_ii > CERTIFY else -1.0
                     b_i = 0.0
                     for c in range(3):
                         r2 = 0.0
                         wc = 0.0
                         for j in range(n_j):
-                            coef = (path[o_link, j] - path[k_link, j]) * ax[j, c]
+                            coef = (path[o_link, j] - path[k_link, j]) * ax[j, c, e]
                             r2 += coef * coef
-                            wc += coef * x1[j]
-                        b_i = max(b_i, abs(wc * det_r) / (frob2 + r2) ** (0.5 * (n_j - 1)))
-                    if b_i > tol:
-                        rank_i = b_i
-            if rank_ii < 0.0:
+                            wc += coef * x1[0, j, e]
+                        root_i = math.sqrt(frob[s] + r2)
+                        den_i = 1.0 + 1e-12
+                        for _p in range(n_j - 1):
+                            den_i *= root_i
+                        b_i = max(b_i, abs(wc * det_r[e]) / den_i)
+                    res[S_RANK_I, e] = b_i if (b_ii > CERTIFY and b_i > tol) else -1.0
+            for e in range(nb):
+                lanes[cnt] = e
+                cnt += 1 if (res[S_RANK_II, e] < 0.0 and good[e]) else 0
+            if cnt:
                 for j in range(n_j):
-                    xr[0, j] = 1.0 if j == joint else 0.0
-                _to_q_basis(xr, 1, n_j, m_rows, vs, vnorm)
-                rank_ii = _rank_measure(ct, m_rows, n_j, xr, 1, wmat, a2, tv, tp)
-                if not rank_ii > CERTIFY:
-                    good = False
-                    break
-            if rank_i < 0.0:
+                    val = 1.0 if j == joint else 0.0
+                    for e in range(nb):
+                        xr[0, j, e] = val
+                reflect_lanes(xr, 0, n_j, m_rows, nb, vs, vnorm, d, f, False)
+                rank_lanes(ct, m_rows, n_j, xr, 1, lanes, cnt, g, v, pw, sc, lam, state, wj, sig)
+                for q in range(cnt):
+                    e = lanes[q]
+                    res[S_RANK_II, e] = sig[e]
+                    good[e] = good[e] and sig[e] > CERTIFY
+            cnt = 0
+            for e in range(nb):
+                lanes[cnt] = e
+                cnt += 1 if (res[S_RANK_I, e] < 0.0 and good[e]) else 0
+            if cnt:
+                _output_rows(nb, ax, path, o_link, k_link, xr)
+                for c in range(3):
+                    reflect_lanes(xr, c, n_j, m_rows, nb, vs, vnorm, d, f, False)
+                rank_lanes(ct, m_rows, n_j, xr, 3, lanes, cnt, g, v, pw, sc, lam, state, wj, sig)
+                for q in range(cnt):
+                    e = lanes[q]
+                    res[S_RANK_I, e] = sig[e]
+        if n_sub > 1:
+            # rank truth of the whole n-dof mechanism: [C; E] (certified) and [C; output map]
+            m_rows = _fill_constraints(nb, ax, 0, loops, locked, 0, ct)
+            qr_lanes(ct, n_j, m_rows, nb, vs, vnorm, count, d, f)
+            cnt = 0
+            for e in range(nb):
+                lanes[cnt] = e
+                cnt += 1 if good[e] else 0
+            for r in range(n_in):
                 for j in range(n_j):
-                    coef = path[o_link, j] - path[k_link, j]
-                    for c in range(3):
-                        xr[c, j] = coef * ax[j, c]
-                _to_q_basis(xr, 3, n_j, m_rows, vs, vnorm)
-                rank_i = _rank_measure(ct, m_rows, n_j, xr, 3, wmat, a2, tv, tp)
-            truth_i = rank_i <= tol
-            truth_ii = rank_ii <= tol
-            if truth_ii:
-                ratio = np.nan
-            elif truth_i:
-                ratio = 0.0
-            elif np.isnan(ratio_poles):
-                ratio = ratio_velocity
-            else:
-                ratio = ratio_poles
-            res[0] = ratio
-            res[1], res[2], res[3], res[4] = m8a, m8b, m9a, m9b
-            res[5], res[6] = rank_i, rank_ii
-            res[7] = (1.0 if truth_i else 0.0) + (2.0 if truth_ii else 0.0)
-            res[8] = (1.0 if paper_i else 0.0) + (2.0 if paper_ii else 0.0)
-            res[9] = 1.0 if undetermined else 0.0
-            res[10], res[11], res[12] = p_ok[0], p_ok[1], p_ok[2]
-            res[13], res[14], res[15] = o0 * scale, o1 * scale, o2 * scale
-            res[16] = thetadot * scale
-            for c in range(17):
-                subres[s, c] = res[c]
-        if good and n_sub > 1:
-            good = _whole_rank(ax, loops, inputs, o_link, k_link, path, ct, vs, vnorm, xr, wmat, a2, tv, tp, rr)
-        ok[e] = good
-        if not good:
-            continue
-        for s in range(n_sub):
-            sub_out[e, s, 0] = subres[s, 0]
-            sub_out[e, s, 1] = subres[s, 13]
-            sub_out[e, s, 2] = subres[s, 14]
-            sub_out[e, s, 3] = subres[s, 15]
-        last = n_sub - 1
+                    val = 1.0 if inputs[r] == j else 0.0
+                    for e in range(nb):
+                        xr[r, j, e] = val
+                reflect_lanes(xr, r, n_j, m_rows, nb, vs, vnorm, d, f, False)
+            rank_lanes(ct, m_rows, n_j, xr, n_in, lanes, cnt, g, v, pw, sc, lam, state, wj, sig)
+            for q in range(cnt):
+                e = lanes[q]
+                rr[1, e] = sig[e]
+                good[e] = sig[e] > CERTIFY
+            cnt = 0
+            for e in range(nb):
+                lanes[cnt] = e
+                cnt += 1 if good[e] else 0
+            _output_rows(nb, ax, path, o_link, k_link, xr)
+            for c in range(3):
+                reflect_lanes(xr, c, n_j, m_rows, nb, vs, vnorm, d, f, False)
+            rank_lanes(ct, m_rows, n_j, xr, 3, lanes, cnt, g, v, pw, sc, lam, state, wj, sig)
+            for q in range(cnt):
+                rr[0, lanes[q]] = sig[lanes[q]]
+        _write_block(e0, nb, n_sub, info, pairs2, triples, tol, paper_applies, subres, rr, fin, good, want_w,
+                     vals, codes, w_out, cert, assembled)
+
+
+@njit
+def _write_block(e0: int, nb: int, n_sub: int, info: Any, pairs2: Any, triples: Any, tol: float,
+                 paper_applies: bool, subres: Any, rr: Any, fin: Any, good: Any, want_w: bool, vals: Any,
+                 codes: Any, w_out: Any, cert: Any, assembled: Any) -> None:  # pragma: no cover
+    """The outputs of one block: a 1-dof mechanism's are its sub-mechanism's; an n-dof
+    mechanism's statements 1a, 1b, 2, 3 come from its sub-mechanisms (Section 6)."""
+    nan = np.nan
+    last = n_sub - 1
+    for e in range(nb):
+        o = e0 + e
+        ok = good[e] and fin[e]
+        assembled[o] = fin[e]
+        cert[o] = good[e] or not fin[e]
+        if want_w:
+            for s in range(n_sub):
+                for c in range(3):
+                    w_out[o, c, s] = subres[s, 12 + c, e] if ok else nan
+        vals[ROW_F_II, o] = subres[last, 15, e] if ok else nan
         if n_sub == 1:
-            for c in range(9):
-                out[e, c] = subres[0, c]
-            out[e, 9] = subres[0, 16]
+            rank_i, rank_ii = subres[0, S_RANK_I, e], subres[0, S_RANK_II, e]
+            truth_i, truth_ii = rank_i <= tol, rank_ii <= tol
+            rp, rv = subres[0, 0, e], subres[0, 1, e]
+            ratio = nan if truth_ii else (0.0 if truth_i else (rv if math.isnan(rp) else rp))
+            vals[ROW_RATIO, o] = ratio if ok else nan
+            for c in range(4):
+                vals[1 + c, o] = subres[0, 2 + c, e] if ok else nan
+            vals[ROW_RANK_I, o] = rank_i if ok else nan
+            vals[ROW_RANK_II, o] = rank_ii if ok else nan
+            tc = (1 if truth_i else 0) + (2 if truth_ii else 0)
+            pc = (1 if subres[0, 7, e] != 0.0 else 0) + (2 if subres[0, 8, e] != 0.0 else 0)
+            codes[0, o] = tc if ok else -1
+            codes[1, o] = (pc if paper_applies else -1) if ok else -1
             continue
         m1a = np.inf
         m2 = np.inf
-        undetermined = False
+        und = False
         for s in range(n_sub):
+            sub_ii = subres[s, S_RANK_II, e] <= tol
+            sub_i = subres[s, S_RANK_I, e] <= tol
+            rp, rv = subres[s, 0, e], subres[s, 1, e]
+            ratio = nan if sub_ii else (0.0 if sub_i else (rv if math.isnan(rp) else rp))
+            vals[ROW_SUB + s, o] = ratio if ok else nan
             if info[s, 5] == 1:
-                m1a = min(m1a, subres[s, 2])
-                m2 = min(m2, subres[s, 4])
+                m1a = min(m1a, subres[s, 3, e])
+                m2 = min(m2, subres[s, 5, e])
             else:
-                m1a = min(m1a, subres[s, 1], subres[s, 2])
-                m2 = min(m2, subres[s, 3], subres[s, 4])
-            if subres[s, 9] != 0.0:
-                undetermined = True
-            for c in range(3):
-                v = subres[s, 10 + c]
-                p[s, c] = 0.0 if np.isnan(v) else v
-        if undetermined:
-            m1a = 0.0
-            m2 = 0.0
+                m1a = min(m1a, subres[s, 2, e], subres[s, 3, e])
+                m2 = min(m2, subres[s, 4, e], subres[s, 5, e])
+            und = und or subres[s, 6, e] != 0.0
+        m1a = 0.0 if und else m1a
+        m2 = 0.0 if und else m2
         m3 = 1.0
         if n_sub >= 2:
             m3 = 0.0
             for t in range(pairs2.shape[0]):
-                m3 = max(m3, sine3(p[pairs2[t, 0]], p[pairs2[t, 1]]))
+                u, w = pairs2[t, 0], pairs2[t, 1]
+                m3 = max(m3, lane_sine(_z(subres[u, 9, e]), _z(subres[u, 10, e]), _z(subres[u, 11, e]),
+                                       _z(subres[w, 9, e]), _z(subres[w, 10, e]), _z(subres[w, 11, e])))
         m1b = 1.0
         if n_sub >= 3:
             m1b = np.inf
             for t in range(triples.shape[0]):
                 iu, iv, iw = triples[t, 0], triples[t, 1], triples[t, 2]
-                spread = max(sine3(p[iu], p[iv]), sine3(p[iv], p[iw]), sine3(p[iw], p[iu]))
-                det = abs(p[iu, 0] * (p[iv, 1] * p[iw, 2] - p[iv, 2] * p[iw, 1])
-                          - p[iu, 1] * (p[iv, 0] * p[iw, 2] - p[iv, 2] * p[iw, 0])
-                          + p[iu, 2] * (p[iv, 0] * p[iw, 1] - p[iv, 1] * p[iw, 0]))
+                u0, u1, u2 = _z(subres[iu, 9, e]), _z(subres[iu, 10, e]), _z(subres[iu, 11, e])
+                v0, v1, v2 = _z(subres[iv, 9, e]), _z(subres[iv, 10, e]), _z(subres[iv, 11, e])
+                w0, w1, w2 = _z(subres[iw, 9, e]), _z(subres[iw, 10, e]), _z(subres[iw, 11, e])
+                spread = max(lane_sine(u0, u1, u2, v0, v1, v2), lane_sine(v0, v1, v2, w0, w1, w2),
+                             lane_sine(w0, w1, w2, u0, u1, u2))
+                det = abs(u0 * (v1 * w2 - v2 * w1) - u1 * (v0 * w2 - v2 * w0) + u2 * (v0 * w1 - v1 * w0))
                 m1b = min(m1b, det / spread if spread > 0 else 0.0)
         h1a = m1a <= tol
         h2 = m2 <= tol
@@ -506,25 +419,83 @@ def _analyze_block(blk: int, n_blocks: int, axes: Any, classes: Any, n_nodes: An
         h1b = (m1b <= tol) and n_sub >= 3 and (m1a > tol and m2 > tol) and not h3
         paper_i = h1a or h1b
         paper_ii = h2 or h3
-        rank_i, rank_ii = rr[0], rr[1]
-        out[e, 0] = np.nan
-        out[e, 1], out[e, 2], out[e, 3], out[e, 4] = m1a, m1b, m2, m3
-        out[e, 5], out[e, 6] = rank_i, rank_ii
-        out[e, 7] = (1.0 if rank_i <= tol else 0.0) + (2.0 if rank_ii <= tol else 0.0)
-        out[e, 8] = (1.0 if paper_i else 0.0) + (2.0 if paper_ii else 0.0)
-        out[e, 9] = subres[last, 16]
+        rank_i, rank_ii = rr[0, e], rr[1, e]
+        vals[ROW_RATIO, o] = nan
+        vals[1, o], vals[2, o], vals[3, o], vals[4, o] = m1a, m1b, m2, m3
+        vals[ROW_RANK_I, o], vals[ROW_RANK_II, o] = rank_i, rank_ii
+        if not ok:
+            for c in range(1, 8 + n_sub):
+                vals[c, o] = nan
+        codes[0, o] = ((1 if rank_i <= tol else 0) + (2 if rank_ii <= tol else 0)) if ok else -1
+        codes[1, o] = ((1 if paper_i else 0) + (2 if paper_ii else 0)) if ok else -1
+
+
+@njit(inline="always")
+def _z(x: float) -> float:  # pragma: no cover
+    return 0.0 if math.isnan(x) else x
 
 
 @njit(parallel=True)
-def _analysis_kernel(axes: Any, classes: Any, n_nodes: Any, prim: Any, n_prim: Any, steps: Any, n_steps: Any,
-                     cand: Any, n_cand: Any, locked: Any, info: Any, loops: Any, path: Any, inputs: Any,
-                     o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
-                     out: Any, sub_out: Any, ok: Any) -> None:  # pragma: no cover
-    """All poses, in interleaved blocks over the threads (see _analyze_block)."""
-    n_blocks = min(axes.shape[0], 64)
-    for blk in prange(n_blocks):
-        _analyze_block(blk, n_blocks, axes, classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked,
-                       info, loops, path, inputs, o_link, k_link, pairs2, triples, tol, out, sub_out, ok)
+def _analysis_kernel(axes: Any, dummy: Any, classes: Any, n_nodes: Any, prim: Any, n_prim: Any, steps: Any,
+                     n_steps: Any, cand: Any, n_cand: Any, locked: Any, info: Any, loops: Any, path: Any,
+                     inputs: Any, o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
+                     paper_applies: bool, vals: Any, codes: Any, w_out: Any, cert: Any,
+                     assembled: Any) -> None:  # pragma: no cover
+    """All poses, in contiguous runs of blocks over the threads (see _analyze_block)."""
+    n = axes.shape[0]
+    n_blocks = (n + BLOCK - 1) // BLOCK
+    n_runs = min(n_blocks, 64)
+    for run in prange(n_runs):
+        start = (run * n_blocks) // n_runs * BLOCK
+        stop = min(((run + 1) * n_blocks) // n_runs * BLOCK, n)
+        _analyze_block(start, stop, axes, dummy, classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand,
+                       locked, info, loops, path, inputs, o_link, k_link, pairs2, triples, tol, paper_applies,
+                       vals, codes, w_out, cert, assembled)
+
+
+def run_kernel(mech: Mechanism, axes: FloatArray, tol: float, want_w: bool = True) -> tuple[
+        FloatArray, NDArray[np.int8], FloatArray, NDArray[np.bool_], NDArray[np.bool_]]:
+    """The compiled analysis of poses (N, J, 3), as the kernel writes it.
+
+    Returns
+    -------
+    vals : ndarray, shape (8 + n, N)
+        Rows: ratio, the four measures (1-dof: 8a, 8b, 9a, 9b; n-dof: 1a, 1b, 2, 3),
+        rank_I, rank_II, f_II (det([C; E])), then (n-dof) the ratio of each input's
+        sub-mechanism; NaN where not assembled or not certified.
+    codes : ndarray of int8, shape (2, N)
+        type and paper_type (-1 where not assembled or not certified).
+    w : ndarray, shape (N, 3, n)
+        W (:func:`spherikin.kinematics.velocity.output_velocities`); shape (0, 3, n)
+        unless `want_w`.
+    certified : ndarray of bool, shape (N,)
+        False where the caller must recompute the pose with the NumPy kernel.
+    assembled : ndarray of bool, shape (N,)
+        The pose's axes are finite.
+    """
+    plan = analysis_plan(mech)
+    tables = plan_tables(plan)
+    assert tables is not None
+    (classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info, loops, path, inputs, o, k,
+     pairs2, triples) = tables
+    axes = np.ascontiguousarray(axes, dtype=float)
+    n = axes.shape[0]
+    n_in = len(mech.inputs)
+    vals = np.empty((ROW_SUB + n_in, n))
+    codes = np.empty((2, n), dtype=np.int8)
+    w = np.empty((n if want_w else 0, 3, n_in))
+    cert = np.empty(n, dtype=np.bool_)
+    assembled = np.empty(n, dtype=np.bool_)
+    if n:
+        paper_applies = n_in > 1 or bool(info[0, 6])
+        dummy = np.ascontiguousarray(mech.axes, dtype=float)
+        args = (axes, dummy, classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info,
+                loops, path, inputs, o, k, pairs2, triples, float(tol), paper_applies, vals, codes, w, cert, assembled)
+        if n < SERIAL_BELOW:
+            _analyze_block(0, n, *args)
+        else:
+            _analysis_kernel(*args)
+    return vals, codes, w, cert, assembled
 
 
 def analysis_kernel(mech: Mechanism, axes: FloatArray, tol: float) -> tuple[dict[str, NDArray[Any]], FloatArray,
@@ -541,45 +512,26 @@ def analysis_kernel(mech: Mechanism, axes: FloatArray, tol: float) -> tuple[dict
         det([C; E]) (:func:`spherikin.sweeps.type_ii_measure`).
     certified : ndarray of bool, shape (N,)
         False where the caller must recompute the pose with the NumPy kernel (the
-        other entries of that pose are then undefined).
+        other entries of that pose are then NaN).
     """
+    vals, codes, w, cert, _assembled = run_kernel(mech, axes, tol)
+    return result_dict(mech, vals, codes), w, vals[ROW_F_II], cert
+
+
+def result_dict(mech: Mechanism, vals: FloatArray, codes: NDArray[np.int8]) -> dict[str, NDArray[Any]]:
+    """The Dataset's variables (views of the kernel's rows) by name."""
     from ..kinematics.singularity import CONDITIONS_1DOF, STATEMENTS_NDOF
 
-    plan = analysis_plan(mech)
-    tables = plan_tables(plan)
-    assert tables is not None
-    (classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info, loops, path, inputs, o, k,
-     pairs2, triples) = tables
-    axes = np.ascontiguousarray(axes, dtype=float)
-    n = axes.shape[0]
     n_in = len(mech.inputs)
-    out = np.empty((n, 10))
-    sub = np.empty((n, n_in, N_SUB))
-    ok = np.zeros(n, dtype=np.bool_)
-    if n:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            args = (axes, classes, n_nodes, prim, n_prim, steps, n_steps, cand, n_cand, locked, info,
-                    loops, path, inputs, o, k, pairs2, triples, float(tol), out, sub, ok)
-            if n < SERIAL_BELOW:
-                _analyze_block(0, 1, *args)
-            else:
-                _analysis_kernel(*args)
-    if not ok.all():
-        out[~ok] = np.nan
-        sub[~ok] = np.nan
     names = CONDITIONS_1DOF if n_in == 1 else STATEMENTS_NDOF
-    res: dict[str, NDArray[Any]] = {"ratio": out[:, 0]}
-    for c, name in enumerate(names):
-        res[f"measure_{name}"] = out[:, 1 + c]
-    res["measure_rank_I"] = out[:, 5]
-    res["measure_rank_II"] = out[:, 6]
-    res["type"] = np.nan_to_num(out[:, 7], nan=-1).astype(np.int8)
-    paper = np.nan_to_num(out[:, 8], nan=-1).astype(np.int8)
-    if n_in == 1 and not bool(info[0, 6]):
-        paper[:] = -1
-    res["paper_type"] = paper
+    res: dict[str, NDArray[Any]] = {"ratio": vals[ROW_RATIO]}
     if n_in > 1:
         for s, name in enumerate(mech.inputs):
-            res[f"ratio_{name}"] = sub[:, s, 0]
-    w = np.ascontiguousarray(np.swapaxes(sub[:, :, 1:4], -1, -2))
-    return res, w, out[:, 9].copy(), ok
+            res[f"ratio_{name}"] = vals[ROW_SUB + s]
+    for c, name in enumerate(names):
+        res[f"measure_{name}"] = vals[1 + c]
+    res["measure_rank_I"] = vals[ROW_RANK_I]
+    res["measure_rank_II"] = vals[ROW_RANK_II]
+    res["type"] = codes[0]
+    res["paper_type"] = codes[1]
+    return res

@@ -1,9 +1,12 @@
-"""Compiled linear algebra of the analysis kernel, pose by pose on tiny matrices.
+"""Compiled linear algebra of the analysis kernel, on blocks of poses (one pose per lane).
 
-The null space of the loop equations comes from a Householder QR of C^T; the rank
-measures, smallest singular values of [C; X], from the Gram matrix of [C; X] in the basis
-of that QR (Householder tridiagonalisation, Laguerre's method), or, where they are below
-1e-2, from one-sided Jacobi (to the absolute accuracy of LAPACK's).
+Arrays are structure-of-arrays, the pose of the block last (``[..., e]``), so that the
+innermost loops run over the poses and compile to vector instructions (see
+:mod:`spherikin.backends.lanes`). The null space of the loop equations comes from a
+Householder QR of C^T; the rank measures, smallest singular values of [C; X], from the
+Gram matrix of [C; X] in the basis of that QR (Householder tridiagonalisation,
+Laguerre's method), or, where they are below 1e-2, from one-sided Jacobi on the pose's
+own matrix (to the absolute accuracy of LAPACK's).
 """
 
 from __future__ import annotations
@@ -14,41 +17,6 @@ from typing import Any
 import numpy as np
 
 from .jit import njit
-
-
-@njit
-def _householder(a: Any, m: int, n: int, vs: Any, vnorm: Any) -> int:  # pragma: no cover
-    """In-place Householder QR of a[:m, :n] (m >= n): R in the upper triangle; the
-    reflectors in vs[k, k:m] with squared norms vnorm[k] (0: skipped). Returns the
-    number of reflectors applied (det Q = (-1)^count)."""
-    count = 0
-    for k in range(n):
-        s = 0.0
-        for i in range(k, m):
-            s += a[i, k] * a[i, k]
-        norm = math.sqrt(s)
-        if norm == 0.0:
-            vnorm[k] = 0.0
-            continue
-        alpha = -norm if a[k, k] >= 0 else norm
-        for i in range(k, m):
-            vs[k, i] = a[i, k]
-        vs[k, k] -= alpha
-        vn = 0.0
-        for i in range(k, m):
-            vn += vs[k, i] * vs[k, i]
-        vnorm[k] = vn
-        if vn == 0.0:
-            continue
-        count += 1
-        for j in range(k, n):
-            d = 0.0
-            for i in range(k, m):
-                d += vs[k, i] * a[i, j]
-            f = 2.0 * d / vn
-            for i in range(k, m):
-                a[i, j] -= f * vs[k, i]
-    return count
 
 
 @njit
@@ -90,116 +58,201 @@ def _jacobi_columns(w: Any, m: int, n: int) -> float:  # pragma: no cover
 
 
 @njit
-def _tri_smallest(g: Any, n: int, v: Any, pw: Any) -> float:  # pragma: no cover
-    """Smallest eigenvalue of the symmetric g[:n, :n] (destroyed): Householder
-    tridiagonalisation, then Newton's method on the tridiagonal characteristic
-    polynomial from 0 (monotone for real-rooted polynomials; g must be positive
-    semidefinite). Absolute accuracy about eps ||g||; -1 where Newton does not settle."""
+def qr_lanes(a: Any, m: int, n: int, nb: int, vs: Any, vnorm: Any, count: Any, d: Any,
+             f: Any) -> None:  # pragma: no cover
+    """In-place Householder QR of a[:m, :n, e] (m >= n) for each pose e < nb: R in the
+    upper triangle; the reflectors in vs[k, k:m, e] with squared norms vnorm[k, e] (0: no
+    reflector); count[e] the number of reflectors applied (det Q = (-1)^count).
+    d, f: scratch (B,)."""
+    for e in range(nb):
+        count[e] = 0
+    for k in range(n):
+        for e in range(nb):
+            d[e] = 0.0
+        for i in range(k, m):
+            for e in range(nb):
+                d[e] += a[i, k, e] * a[i, k, e]
+        for e in range(nb):
+            norm = math.sqrt(d[e])
+            f[e] = -norm if a[k, k, e] >= 0 else norm
+        for i in range(k, m):
+            for e in range(nb):
+                vs[k, i, e] = a[i, k, e]
+        for e in range(nb):
+            vs[k, k, e] -= f[e]
+            d[e] = 0.0
+        for i in range(k, m):
+            for e in range(nb):
+                d[e] += vs[k, i, e] * vs[k, i, e]
+        for e in range(nb):
+            vnorm[k, e] = d[e]
+            count[e] += 1 if d[e] != 0.0 else 0
+        for j in range(k, n):
+            for e in range(nb):
+                d[e] = 0.0
+            for i in range(k, m):
+                for e in range(nb):
+                    d[e] += vs[k, i, e] * a[i, j, e]
+            for e in range(nb):
+                vn = vnorm[k, e]
+                f[e] = 2.0 * d[e] / vn if vn != 0.0 else 0.0
+            for i in range(k, m):
+                for e in range(nb):
+                    a[i, j, e] -= f[e] * vs[k, i, e]
+
+
+@njit
+def reflect_lanes(x: Any, r: int, n_j: int, m_rows: int, nb: int, vs: Any, vnorm: Any, d: Any, f: Any,
+                  backwards: bool) -> None:  # pragma: no cover
+    """Row r of x[:, :n_j, e] times Q (the reflectors in order; ``backwards``: Q times the
+    column x[r], the reflectors in reverse order), where C^T = Q R is the QR of qr_lanes."""
+    for kk in range(m_rows):
+        k = m_rows - 1 - kk if backwards else kk
+        for e in range(nb):
+            d[e] = 0.0
+        for i in range(k, n_j):
+            for e in range(nb):
+                d[e] += vs[k, i, e] * x[r, i, e]
+        for e in range(nb):
+            vn = vnorm[k, e]
+            f[e] = 2.0 * d[e] / vn if vn != 0.0 else 0.0
+        for i in range(k, n_j):
+            for e in range(nb):
+                x[r, i, e] -= f[e] * vs[k, i, e]
+
+
+@njit
+def _tri_smallest_lanes(g: Any, n: int, cnt: int, v: Any, pw: Any, sc: Any, lam: Any,
+                        state: Any) -> None:  # pragma: no cover
+    """Smallest eigenvalue lam[q] of the symmetric g[:n, :n, q] (destroyed) for q < cnt:
+    Householder tridiagonalisation, then Laguerre's method on the tridiagonal
+    characteristic polynomial from 0 (for a real-rooted polynomial it increases
+    monotonically to the smallest root, cubically; g positive semidefinite). Absolute
+    accuracy about eps ||g||; lam = -1 where it does not settle. sc: scratch (8, C)."""
     for k in range(n - 2):
-        norm2 = 0.0
+        for q in range(cnt):
+            sc[0, q] = 0.0
         for i in range(k + 1, n):
-            norm2 += g[i, k] * g[i, k]
-        if norm2 == 0.0:
-            continue
-        x0 = g[k + 1, k]
-        alpha = -math.sqrt(norm2) if x0 >= 0 else math.sqrt(norm2)
+            for q in range(cnt):
+                sc[0, q] += g[i, k, q] * g[i, k, q]
         for i in range(k + 1, n):
-            v[i] = g[i, k]
-        v[k + 1] -= alpha
-        vn = 0.0
+            for q in range(cnt):
+                v[i, q] = g[i, k, q]
+        for q in range(cnt):
+            x0 = g[k + 1, k, q]
+            root = math.sqrt(sc[0, q])
+            alpha = -root if x0 >= 0 else root
+            sc[1, q] = alpha
+            v[k + 1, q] -= alpha
+            sc[2, q] = 0.0
         for i in range(k + 1, n):
-            vn += v[i] * v[i]
-        if vn == 0.0:
-            continue
-        kv = 0.0
+            for q in range(cnt):
+                sc[2, q] += v[i, q] * v[i, q]
+        for q in range(cnt):
+            sc[3, q] = 0.0  # kv
         for i in range(k + 1, n):
-            acc = 0.0
+            for q in range(cnt):
+                sc[4, q] = 0.0
             for j in range(k + 1, n):
-                acc += g[i, j] * v[j]
-            pw[i] = 2.0 * acc / vn
-            kv += v[i] * pw[i]
-        kv /= vn
+                for q in range(cnt):
+                    sc[4, q] += g[i, j, q] * v[j, q]
+            for q in range(cnt):
+                vn = sc[2, q]
+                pw[i, q] = 2.0 * sc[4, q] / vn if vn != 0.0 else 0.0
+                sc[3, q] += v[i, q] * pw[i, q]
+        for q in range(cnt):
+            vn = sc[2, q]
+            sc[3, q] = sc[3, q] / vn if vn != 0.0 else 0.0
         for i in range(k + 1, n):
-            pw[i] -= kv * v[i]
+            for q in range(cnt):
+                pw[i, q] -= sc[3, q] * v[i, q]
         for i in range(k + 1, n):
             for j in range(k + 1, n):
-                g[i, j] -= v[i] * pw[j] + pw[i] * v[j]
-        g[k + 1, k] = alpha
-    # Laguerre's method from 0: for a real-rooted polynomial it increases monotonically to
-    # the smallest root, cubically
-    lam = 0.0
+                for q in range(cnt):
+                    g[i, j, q] -= v[i, q] * pw[j, q] + pw[i, q] * v[j, q]
+        for q in range(cnt):
+            g[k + 1, k, q] = sc[1, q] if sc[2, q] != 0.0 else g[k + 1, k, q]
+    # Laguerre's method from 0; state: 0 running, 1 settled (lam), 2 failed (-1)
+    for q in range(cnt):
+        lam[q] = 0.0
+        state[q] = 0
     for _it in range(60):
-        p0, dp0, ddp0 = 1.0, 0.0, 0.0
-        p1, dp1, ddp1 = g[0, 0] - lam, -1.0, 0.0
+        for q in range(cnt):
+            sc[0, q] = 1.0  # p0
+            sc[1, q] = 0.0  # dp0
+            sc[2, q] = 0.0  # ddp0
+            sc[3, q] = g[0, 0, q] - lam[q]  # p1
+            sc[4, q] = -1.0  # dp1
+            sc[5, q] = 0.0  # ddp1
         for k in range(1, n):
-            e2 = g[k, k - 1] * g[k, k - 1]
-            dk = g[k, k] - lam
-            p2 = dk * p1 - e2 * p0
-            dp2 = -p1 + dk * dp1 - e2 * dp0
-            ddp2 = -2.0 * dp1 + dk * ddp1 - e2 * ddp0
-            p0, dp0, ddp0, p1, dp1, ddp1 = p1, dp1, ddp1, p2, dp2, ddp2
-        if p1 <= 0.0:
-            # at (or, by rounding, just past) the smallest root: p > 0 left of it
-            return lam
-        if not (np.isfinite(p1) and np.isfinite(dp1) and np.isfinite(ddp1)):
-            return -1.0
-        gg = dp1 / p1
-        hh = gg * gg - ddp1 / p1
-        rad = (n - 1) * (n * hh - gg * gg)
-        den = gg - math.sqrt(max(0.0, rad))
-        if den == 0.0:
-            return -1.0
-        step = -n / den
-        if step <= 4e-16 * lam:
-            return lam
-        lam += step
-    return -1.0
+            for q in range(cnt):
+                e2 = g[k, k - 1, q] * g[k, k - 1, q]
+                dk = g[k, k, q] - lam[q]
+                p0, dp0, ddp0, p1, dp1, ddp1 = sc[0, q], sc[1, q], sc[2, q], sc[3, q], sc[4, q], sc[5, q]
+                sc[0, q], sc[1, q], sc[2, q] = p1, dp1, ddp1
+                sc[3, q] = dk * p1 - e2 * p0
+                sc[4, q] = -p1 + dk * dp1 - e2 * dp0
+                sc[5, q] = -2.0 * dp1 + dk * ddp1 - e2 * ddp0
+        running = 0
+        for q in range(cnt):
+            p1, dp1, ddp1 = sc[3, q], sc[4, q], sc[5, q]
+            gg = dp1 / p1
+            hh = gg * gg - ddp1 / p1
+            rad = (n - 1) * (n * hh - gg * gg)
+            den = gg - math.sqrt(max(0.0, rad))
+            step = -n / den
+            at_root = p1 <= 0.0
+            finite = abs(p1) < np.inf and abs(dp1) < np.inf and abs(ddp1) < np.inf
+            fail = (not at_root) and ((not finite) or den == 0.0)
+            done = at_root or ((not fail) and step <= 4e-16 * lam[q])
+            st = state[q]
+            state[q] = st if st != 0 else (2 if fail else (1 if done else 0))
+            lam[q] = lam[q] + step if (st == 0 and not fail and not done) else lam[q]
+            running += 1 if state[q] == 0 else 0
+        if running == 0:
+            break
+    for q in range(cnt):
+        lam[q] = lam[q] if state[q] == 1 else -1.0
 
 
 @njit
-def _to_q_basis(x: Any, n_x: int, n_j: int, m_rows: int, vs: Any, vnorm: Any) -> None:  # pragma: no cover
-    """Rows of x[:n_x, :n_j] times Q, where C^T = Q R is the QR whose reflectors are vs."""
-    for r in range(n_x):
-        for k in range(m_rows):
-            if vnorm[k] == 0.0:
-                continue
-            d = 0.0
-            for i in range(k, n_j):
-                d += vs[k, i] * x[r, i]
-            f = 2.0 * d / vnorm[k]
-            for i in range(k, n_j):
-                x[r, i] -= f * vs[k, i]
-
-
-@njit
-def _rank_measure(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, g: Any, w: Any, v: Any,
-                  pw: Any) -> float:  # pragma: no cover
-    """Smallest of the n_j singular values of [C; X], from the QR C^T = Q R (R the upper
-    triangle of r[:m_rows, :m_rows]) and X Q (rows of x): in the Q basis the matrix is
-    [[R^T, 0], [X Q]], whose Gram matrix is [[R R^T, 0], [0, 0]] + (X Q)^T (X Q). The
-    Gram route is used where the value is at least 1e-2 (relative error below 1e-13),
-    one-sided Jacobi otherwise."""
+def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt: int, g: Any, v: Any, pw: Any,
+               sc: Any, lam: Any, state: Any, w: Any, out: Any) -> None:  # pragma: no cover
+    """out[lanes[q]] = the smallest of the n_j singular values of [C; X] of pose lanes[q],
+    q < cnt, from the QR C^T = Q R (R the upper triangle of r[:m_rows, :m_rows, e]) and
+    the rows of X Q (x[:n_x, :, e]): in the Q basis the matrix is [[R^T, 0], [X Q]], whose
+    Gram matrix is [[R R^T, 0], [0, 0]] + (X Q)^T (X Q). The Gram route where the value
+    is at least 1e-2 (relative error below 1e-13), one-sided Jacobi on the pose's matrix
+    otherwise (w: scratch (m_rows + n_x, n_j))."""
     if m_rows + n_x < n_j:
-        return 0.0
+        for q in range(cnt):
+            out[lanes[q]] = 0.0
+        return
     for i in range(n_j):
         for j in range(i, n_j):
-            acc = 0.0
+            for q in range(cnt):
+                g[i, j, q] = 0.0
             if j < m_rows:
                 for k in range(j, m_rows):
-                    acc += r[i, k] * r[j, k]
+                    for q in range(cnt):
+                        e = lanes[q]
+                        g[i, j, q] += r[i, k, e] * r[j, k, e]
             for t in range(n_x):
-                acc += x[t, i] * x[t, j]
-            g[i, j] = acc
-            g[j, i] = acc
-    lam = _tri_smallest(g, n_j, v, pw)
-    if lam >= 1e-4:
-        return math.sqrt(lam)
-    for i in range(m_rows):
-        for j in range(n_j):
-            w[i, j] = r[j, i] if j <= i else 0.0
-    for t in range(n_x):
-        for j in range(n_j):
-            w[m_rows + t, j] = x[t, j]
-    return _jacobi_columns(w, m_rows + n_x, n_j)
-
-
+                for q in range(cnt):
+                    e = lanes[q]
+                    g[i, j, q] += x[t, i, e] * x[t, j, e]
+            for q in range(cnt):
+                g[j, i, q] = g[i, j, q]
+    _tri_smallest_lanes(g, n_j, cnt, v, pw, sc, lam, state)
+    for q in range(cnt):
+        e = lanes[q]
+        if lam[q] >= 1e-4:
+            out[e] = math.sqrt(lam[q])
+            continue
+        for i in range(m_rows):
+            for j in range(n_j):
+                w[i, j] = r[j, i, e] if j <= i else 0.0
+        for t in range(n_x):
+            for j in range(n_j):
+                w[m_rows + t, j] = x[t, j, e]
+        out[e] = _jacobi_columns(w, m_rows + n_x, n_j)
