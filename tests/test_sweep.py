@@ -253,7 +253,7 @@ def test_non_grashof_four_bar_dead_centres_equal_closed_form():
 
 # ---------------------------------------------------------------------- 5R curves
 def test_5r_map_curves_where_the_closed_conditions_say():
-    mech = mechanism_from_dict(five_r(35 * DEG, 45 * DEG, 60 * DEG, 60 * DEG, 45 * DEG, 30 * DEG, 150 * DEG))
+    mech = mechanism_from_dict(five_r(35 * DEG, 45 * DEG, 60 * DEG, 60 * DEG, 45 * DEG, 30 * DEG, -150 * DEG))
     ds = sw.run(mech, sw.spec_from_ranges({"A1": (-180, 180, 6), "A2": (-180, 180, 6)}), curve_step=0.03)
     j = {jn.name: np.array(jn.axis) for jn in mech.joints}
     # B1: proximal1-distal1, C: distal1-distal2 (the output), B2: distal2-proximal2
@@ -352,7 +352,7 @@ def test_cli_ctrl_c_keeps_a_valid_file_and_resume_completes_it(tmp_path, monkeyp
     out, ref = tmp_path / "cli.nc", tmp_path / "ref.nc"
     args = ["sweep", "four-bar", "--input", "A=0:360:2", "--chunk", "40", "--no-progress"]
     assert main([*args, "--out", str(ref)]) == 0
-    real = sw.compute_chunk
+    real = sweep_compute.chunk_variables
     calls = {"n": 0}
 
     def flaky(*a, **k):
@@ -361,13 +361,13 @@ def test_cli_ctrl_c_keeps_a_valid_file_and_resume_completes_it(tmp_path, monkeyp
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    # run() looks compute_chunk up in its own module each time it computes a chunk
-    monkeypatch.setattr(sweep_compute, "compute_chunk", flaky)
+    # run() looks chunk_variables up in its own module each time it computes a chunk
+    monkeypatch.setattr(sweep_compute, "chunk_variables", flaky)
     assert main([*args, "--out", str(out)]) == 130
     assert "--resume" in capsys.readouterr().err
     with xr.open_dataset(out) as ds:
         assert int(ds["computed"].values.sum()) == 80
-    monkeypatch.setattr(sweep_compute, "compute_chunk", real)
+    monkeypatch.setattr(sweep_compute, "chunk_variables", real)
     assert main([*args, "--out", str(out), "--resume"]) == 0
     with xr.open_dataset(out) as a, xr.open_dataset(ref) as b:
         _same(a.load(), b.load())

@@ -216,7 +216,7 @@ def open_dataset(path: str | os.PathLike[str]) -> Any:
     """
     from .sweeps import open_dataset as _open
 
-    return _open(path)
+    return _open(path, lazy=True)
 
 
 __all__ = ["design", "map", "modes", "open_dataset", "sweep", "trace"]

@@ -366,24 +366,7 @@ def _store(ds: Any, spec: DesignSpec, rows: list[dict[str, Any]]) -> None:
 
 
 def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
-    from distributed import Client, LocalCluster
-
-    if isinstance(scheduler, Client):
-        return scheduler, lambda: None
-    if scheduler is None:
-        cluster = LocalCluster(dashboard_address=None)
-        client = Client(cluster)
-
-        def close() -> None:
-            client.close()
-            cluster.close()
-
-        return client, close
-    try:
-        client = Client(str(scheduler), timeout=10)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"cannot connect ({exc})", "scheduler", value=scheduler) from None
-    return client, client.close
+    return runner.dask_client(scheduler)
 
 
 def run_design(

@@ -227,10 +227,7 @@ def trace_curves(
         inputs. Empty where [C; E] is not square or the grid has a single row or column.
     """
     a0, a1 = spec.axes
-    ia, ib = mech.inputs.index(a0.name), mech.inputs.index(a1.name)
-    base = input_vectors(mech, spec)[0, 0].copy()
     ga, gb = a0.radians, a1.radians
-    lower, upper = np.array([ga[0], gb[0]]), np.array([ga[-1], gb[-1]])
     ok = np.all(np.isfinite(axes), axis=(-1, -2))
     if not is_square(mech) or ok.sum() == 0 or len(ga) < 2 or len(gb) < 2:
         return []
@@ -239,41 +236,124 @@ def trace_curves(
         f2 = np.full(ok.shape, np.nan)
         w[ok] = output_velocities(mech, axes[ok])
         f2[ok] = type_ii_measure(mech, axes[ok])
+    with np.errstate(invalid="ignore"):
+        g_self = type_i_crossing(w, w)
+        step0 = np.full(ok.shape, np.nan)
+        step0[1:] = type_i_crossing(w[:-1], w[1:])
+        step1 = np.full(ok.shape, np.nan)
+        step1[:, 1:] = type_i_crossing(w[:, :-1], w[:, 1:])
+    seeds = block_seeds(spec, 0, {"ok": ok, "g_self": g_self, "step0": step0, "step1": step1, "f2": f2})
+    return trace_seeds(mech, poser, spec, seeds, step, progress)
+
+
+#: Seeds of a map: per kind ("I", "II", "fold"), (point estimate, data) with data the
+#: grid index (i, j) of the edge's first sample for type I, None for type II and
+#: (i, j, axis, first sample assembled) for a fold.
+Seeds = dict[str, list[tuple[FloatArray, Any]]]
+
+
+def block_seeds(spec: SweepSpec, row0: int, block: dict[str, NDArray[Any]],
+                previous: dict[str, NDArray[Any]] | None = None) -> Seeds:
+    """The seeds on the grid edges of a block of rows of a map.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    row0 : int
+        The block's first row (of the first swept input).
+    block : dict of ndarray, shape (rows, n_1)
+        ``ok`` (assembled), ``g_self`` (det(W^T W)), ``step0`` (det(W_prev^T W) with the
+        previous row), ``step1`` (with the previous sample of the row) and ``f2``
+        (det([C; E])).
+    previous : dict of ndarray, shape (1, n_1), optional
+        ``ok``, ``g_self`` and ``f2`` of row ``row0 - 1``, for the edges between the
+        previous block and this one.
+
+    Returns
+    -------
+    Seeds
+        Grid indices are those of the whole map.
+    """
+    a0, a1 = spec.axes
+    gb = a1.radians
+    seeds: Seeds = {"I": [], "II": [], "fold": []}
+
+    def ga(i: NDArray[Any] | int) -> Any:
+        return np.radians(a0.start + a0.step * np.asarray(i, dtype=float))
+
+    # edges between rows (axis 0): p in row i, q in row i + 1
+    if previous is not None:
+        rows = {k: np.concatenate([previous[k], block[k]]) for k in ("ok", "g_self", "f2")}
+        first, gq0 = row0 - 1, block["step0"]
+    else:
+        rows = {k: block[k] for k in ("ok", "g_self", "f2")}
+        first, gq0 = row0, block["step0"][1:]
+    edges = [(0, rows["ok"][:-1], rows["ok"][1:], rows["g_self"][:-1], gq0, rows["f2"][:-1], rows["f2"][1:], first),
+             (1, block["ok"][:, :-1], block["ok"][:, 1:], block["g_self"][:, :-1], block["step1"][:, 1:],
+              block["f2"][:, :-1], block["f2"][:, 1:], row0)]
+    for axis, okp, okq, gp, gq, fp, fq, r0 in edges:
+        both = okp & okq
+
+        def point(i: int, j: int, t: float, axis: int = axis, r0: int = r0) -> FloatArray:
+            gi = r0 + i
+            if axis == 0:
+                return np.array([ga(gi) + t * (ga(gi + 1) - ga(gi)), gb[j]])
+            return np.array([ga(gi), gb[j] + t * (gb[j + 1] - gb[j])])
+
+        with np.errstate(invalid="ignore"):
+            ii, jj = np.nonzero(both & (gq < 0))
+        for i, j in zip(ii, jj):
+            t = float(gp[i, j]) / (float(gp[i, j]) - float(gq[i, j]))
+            seeds["I"].append((point(int(i), int(j), t), (r0 + int(i), int(j))))
+        ii, jj = np.nonzero(both & (np.sign(fp) != np.sign(fq)))
+        for i, j in zip(ii, jj):
+            t = float(fp[i, j]) / (float(fp[i, j]) - float(fq[i, j]))
+            seeds["II"].append((point(int(i), int(j), t), None))
+        ii, jj = np.nonzero(okp != okq)
+        for i, j in zip(ii, jj):
+            seeds["fold"].append((point(int(i), int(j), 0.5), (r0 + int(i), int(j), axis, bool(okp[i, j]))))
+    return seeds
+
+
+def join_seeds(parts: list[Seeds]) -> Seeds:
+    """The seeds of consecutive blocks together."""
+    out: Seeds = {"I": [], "II": [], "fold": []}
+    for part in parts:
+        for kind, items in part.items():
+            out[kind].extend(items)
+    return out
+
+
+def trace_seeds(mech: Mechanism, poser: Poser, spec: SweepSpec, seeds: Seeds, step: float = 0.02,
+                progress: Callable[[int, int], None] | None = None) -> list[tuple[str, FloatArray]]:
+    """The curves through the seeds of a map (:func:`block_seeds`), as polylines.
+
+    Returns
+    -------
+    list of (str, ndarray of shape (m, 2))
+        As :func:`trace_curves`.
+    """
+    a0, a1 = spec.axes
+    ia, ib = mech.inputs.index(a0.name), mech.inputs.index(a1.name)
+    base = input_vectors(mech, spec, slice(0, 1))[0, 0].copy()
+    lower = np.radians([a0.start, a1.start])
+    upper = np.radians([a0.degrees[-1] if len(a0.degrees) < 2 else a0.start + a0.step * (spec.shape[0] - 1),
+                        a1.degrees[-1]])
+
+    def grid(i: int, j: int) -> FloatArray:
+        return np.radians([a0.start + a0.step * i, a1.start + a1.step * j])
 
     def vec(p: FloatArray) -> FloatArray:
         v = base.copy()
         v[ia], v[ib] = p[0], p[1]
         return v
 
-    # seeds on edges, per kind: (point estimate, reference W, data)
-    seeds: dict[str, list[tuple[FloatArray, Any]]] = {"I": [], "II": [], "fold": []}
-    for axis in (0, 1):
-        sl_p = (slice(None, -1), slice(None)) if axis == 0 else (slice(None), slice(None, -1))
-        sl_q = (slice(1, None), slice(None)) if axis == 0 else (slice(None), slice(1, None))
-        both = ok[sl_p] & ok[sl_q]
-        with np.errstate(invalid="ignore"):
-            gq = type_i_crossing(w[sl_p], w[sl_q])  # NaN where a pose is not assembled
-            ii, jj = np.nonzero(both & (gq < 0))
-        for i, j in zip(ii, jj):
-            wp = w[sl_p][i, j]
-            gp = float(type_i_crossing(wp, wp))
-            t = gp / (gp - gq[i, j])
-            seeds["I"].append((_edge_point(ga, gb, int(i), int(j), axis, t), w[sl_p][i, j]))
-        fp, fq = f2[sl_p], f2[sl_q]
-        ii, jj = np.nonzero(both & (np.sign(fp) != np.sign(fq)))
-        for i, j in zip(ii, jj):
-            t = fp[i, j] / (fp[i, j] - fq[i, j])
-            seeds["II"].append((_edge_point(ga, gb, int(i), int(j), axis, t), None))
-        ii, jj = np.nonzero(ok[sl_p] != ok[sl_q])
-        for i, j in zip(ii, jj):
-            seeds["fold"].append((_edge_point(ga, gb, int(i), int(j), axis, 0.5),
-                                  (int(i), int(j), axis, bool(ok[sl_p][i, j]))))
     total = sum(len(v) for v in seeds.values())
     done = 0
     curves: list[tuple[str, FloatArray]] = []
-    h_cell = max(abs(ga[1] - ga[0]), abs(gb[1] - gb[0]))
+    h_cell = max(abs(math.radians(a0.step)), abs(math.radians(a1.step)))
     for kind in ("I", "II", "fold"):
-        pending = seeds[kind]
+        pending = list(seeds[kind])
         label = "I" if kind == "I" else "II"
         while pending:
             point, data = pending.pop(0)
@@ -281,7 +361,10 @@ def trace_curves(
             ref: dict[str, Any] = {}
 
             if kind == "I":
-                ref["w"] = data
+                ax0 = poser.pose(vec(grid(*data)))
+                if ax0 is None:
+                    continue
+                ref["w"] = pose_velocities(mech, ax0)
 
                 def g(p: FloatArray, ref: dict[str, Any] = ref) -> float:
                     ax = poser.pose(vec(p))
@@ -318,8 +401,8 @@ def trace_curves(
                 if not poser.closed:
                     continue
                 i, j, axis, p_ok = data
-                pa = np.array([ga[i], gb[j]])
-                pb = pa + (np.array([ga[i + 1] - ga[i], 0.0]) if axis == 0 else np.array([0.0, gb[j + 1] - gb[j]]))
+                pa = grid(i, j)
+                pb = grid(i + 1, j) if axis == 0 else grid(i, j + 1)
                 din, dout = (poser.discriminants(vec(pa)), poser.discriminants(vec(pb))) if p_ok else \
                     (poser.discriminants(vec(pb)), poser.discriminants(vec(pa)))
                 bad = [d for d in range(len(din)) if np.isfinite(outv := dout[d]) and outv < -1e-12]
@@ -332,13 +415,12 @@ def trace_curves(
 
                 g = g_fold  # type: ignore[assignment]
                 refresh = None  # type: ignore[assignment]
+            start = _refine_edge(g, point, h_cell)
             if poser.closed:
-                start = _refine_edge(g, point, ga, gb, h_cell)
                 if start is None:
                     continue
                 pts = trace_curve(g, start, lower, upper, step, refresh=refresh)
             else:
-                start = _refine_edge(g, point, ga, gb, h_cell)
                 pts = np.array([start]) if start is not None else np.zeros((0, 2))
             if len(pts) == 0:
                 continue
@@ -382,14 +464,7 @@ def _join_points(curves: list[tuple[str, FloatArray]], h: float) -> list[tuple[s
     return out
 
 
-def _edge_point(ga: FloatArray, gb: FloatArray, i: int, j: int, axis: int, t: float) -> FloatArray:
-    if axis == 0:
-        return np.array([ga[i] + t * (ga[i + 1] - ga[i]), gb[j]])
-    return np.array([ga[i], gb[j] + t * (gb[j + 1] - gb[j])])
-
-
-def _refine_edge(g: Callable[[FloatArray], float], point: FloatArray, ga: FloatArray, gb: FloatArray,
-                 h: float) -> FloatArray | None:
+def _refine_edge(g: Callable[[FloatArray], float], point: FloatArray, h: float) -> FloatArray | None:
     """Put a seed exactly on the curve: Brent along the grid edge through it (or along
     the other direction), within one cell."""
     for direction in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
@@ -402,4 +477,4 @@ def _refine_edge(g: Callable[[FloatArray], float], point: FloatArray, ga: FloatA
     return None
 
 
-__all__ = ["trace_curve", "trace_curves"]
+__all__ = ["Seeds", "block_seeds", "join_seeds", "trace_curve", "trace_curves", "trace_seeds"]

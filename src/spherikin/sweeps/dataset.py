@@ -10,6 +10,7 @@ import json
 import math
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from ..backends import NOT_ASSEMBLED, measure_names
 from ..errors import InputError
 from ..kinematics.angles import angle_plan, pose_angles, wrap
 from ..kinematics.singularity import TYPE_NAMES
+from ..kinematics.velocity import is_square
 from ..model import Mechanism
 from .grid import SweepSpec
 from .locate import LOCATE_XTOL, SingularPose
@@ -27,8 +29,49 @@ from .poser import Poser
 FloatArray = NDArray[np.float64]
 
 
-def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
-    """A Dataset with the layout of a sweep or map and nothing computed yet.
+@dataclass(frozen=True)
+class Variable:
+    """One variable of the layout: its dims, dtype, fill (the value of a sample not yet
+    computed) and attributes."""
+
+    name: str
+    dims: tuple[str, ...]
+    dtype: str
+    fill: Any
+    attrs: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The variables and attributes of a sweep or map, before any sample is computed.
+
+    Attributes
+    ----------
+    dims : tuple of str
+        The swept inputs.
+    shape : tuple of int
+        Their numbers of samples.
+    axes : tuple of Axis
+        The swept inputs' samples (the coordinates).
+    variables : tuple of Variable
+        Over the swept inputs (and ``xyz`` for the traced points).
+    attrs : dict
+        The Dataset's attributes.
+    """
+
+    dims: tuple[str, ...]
+    shape: tuple[int, ...]
+    axes: tuple[Any, ...]
+    variables: tuple[Variable, ...]
+    attrs: dict[str, Any]
+
+    def coordinate_attrs(self, name: str) -> dict[str, Any]:
+        """The attributes of a swept input's coordinate."""
+        return {"units": "deg", "long_name": f"input {name} (offset from the file's pose)"}
+
+
+def layout(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Layout:
+    """The layout of the Dataset of a sweep or map (see :mod:`spherikin.sweeps`).
 
     Parameters
     ----------
@@ -39,43 +82,40 @@ def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
 
     Returns
     -------
-    xarray.Dataset
-        The layout of :mod:`spherikin.sweeps`, ``computed`` false everywhere, attribute
-        ``complete`` 0.
+    Layout
     """
-    import xarray as xr
-
     dims = tuple(a.name for a in spec.axes)
-    coords = {a.name: (a.name, a.degrees, {"units": "deg", "long_name": f"input {a.name} (offset from the file's pose)"})
-              for a in spec.axes}
-    shape = tuple(len(a.degrees) for a in spec.axes)
-    data: dict[str, Any] = {
-        "ratio": (dims, np.full(shape, np.nan), {"long_name": "output rate / input rate (NaN where undefined)"}),
-        "type": (dims, np.full(shape, NOT_ASSEMBLED, np.int8),
-                 {"long_name": "singularity type", "flag_values": [-1, 0, 1, 2, 3],
-                  "flag_meanings": "not_assembled none I II III"}),
-        "paper_type": (dims, np.full(shape, NOT_ASSEMBLED, np.int8),
-                       {"long_name": "type from the paper's pole conditions (-1: not assembled or not applicable)"}),
-        "assembled": (dims, np.zeros(shape, bool)),
-        "branch": (dims, np.full(shape, -1, np.int32), {"long_name": "assembly branch (-1: not assembled)"}),
-        "computed": (dims, np.zeros(shape, bool), {"long_name": "sample computed (false: an interrupted run)"}),
-    }
+    shape = spec.shape
+    f8, nan = "float64", np.nan
+    v: list[Variable] = [
+        Variable("ratio", dims, f8, nan, {"long_name": "output rate / input rate (NaN where undefined)"}),
+        Variable("type", dims, "int8", NOT_ASSEMBLED, {
+            "long_name": "singularity type", "flag_values": [-1, 0, 1, 2, 3],
+            "flag_meanings": "not_assembled none I II III"}),
+        Variable("paper_type", dims, "int8", NOT_ASSEMBLED, {
+            "long_name": "type from the paper's pole conditions (-1: not assembled or not applicable)"}),
+        Variable("assembled", dims, "bool", False, {}),
+        Variable("branch", dims, "int32", -1, {"long_name": "assembly branch (-1: not assembled)"}),
+        Variable("computed", dims, "bool", False, {"long_name": "sample computed (false: an interrupted run)"}),
+    ]
     if len(mech.inputs) > 1 and mech.output.point is None:
-        for n in mech.inputs:
-            data[f"ratio_{n}"] = (dims, np.full(shape, np.nan), {"long_name": f"ratio of the sub-mechanism driven by {n}"})
-    for m in measure_names(mech):
-        data[f"measure_{m}"] = (dims, np.full(shape, np.nan), {"long_name": f"measure of condition {m} (0 where it holds)"})
-    data.update(angle_vars(mech, dims, shape))
+        v += [Variable(f"ratio_{n}", dims, f8, nan, {"long_name": f"ratio of the sub-mechanism driven by {n}"})
+              for n in mech.inputs]
+    v += [Variable(f"measure_{m}", dims, f8, nan, {"long_name": f"measure of condition {m} (0 where it holds)"})
+          for m in measure_names(mech)]
+    v += [Variable(name, dims, f8, nan, attrs) for name, (_, _, attrs) in angle_vars(mech, dims, (0,) * len(dims)).items()]
+    if is_square(mech):
+        v.append(Variable("signed_II", dims, f8, nan, {"long_name": "det([C; E]): changes sign across type II"}))
+        v.append(Variable("signed_I", dims, f8, nan, {
+            "long_name": "det(W^T W) of the output velocities W: zero at type I"}))
+        for d in dims:
+            v.append(Variable(f"signed_I_step_{d}", dims, f8, nan, {
+                "long_name": f"det(W_prev^T W) with the previous sample along {d}: negative where type I lies between"}))
     for k, (link, p) in enumerate(spec.points, start=1):
-        data[f"point_{k}"] = ((*dims, "xyz"), np.full((*shape, 3), np.nan),
-                              {"long_name": f"path of a point fixed to link {link} (unit vector, frame coordinates)",
-                               "link": link, "at_file": list(p)})
-    ds = xr.Dataset(data, coords=coords)
-    if spec.points:
-        ds = ds.assign_coords(xyz=("xyz", ["x", "y", "z"]))
-    ds = ds.assign(singular_vars(mech, []))
-    ds = ds.assign(curve_vars(spec, []))
-    ds.attrs.update({
+        v.append(Variable(f"point_{k}", (*dims, "xyz"), f8, nan, {
+            "long_name": f"path of a point fixed to link {link} (unit vector, frame coordinates)",
+            "link": link, "at_file": list(p)}))
+    attrs = {
         "title": f"spherikin {'map' if len(dims) == 2 else 'sweep'} of {mech.name or 'a mechanism'}",
         "kind": "map" if len(dims) == 2 else "sweep",
         "mechanism": mech.name,
@@ -88,7 +128,33 @@ def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
         "spec": spec.as_json(mech),
         "complete": 0,
         "input_convention": "offsets from the file's pose, degrees",
-    })
+    }
+    return Layout(dims, shape, tuple(spec.axes), tuple(v), attrs)
+
+
+def empty_dataset(mech: Mechanism, spec: SweepSpec, poser: Poser) -> Any:
+    """A Dataset in memory with the layout of a sweep or map and nothing computed yet.
+
+    Returns
+    -------
+    xarray.Dataset
+        The layout of :mod:`spherikin.sweeps`, ``computed`` false everywhere, attribute
+        ``complete`` 0.
+    """
+    import xarray as xr
+
+    lay = layout(mech, spec, poser)
+    coords: dict[str, Any] = {a.name: (a.name, a.degrees, lay.coordinate_attrs(a.name)) for a in spec.axes}
+    data: dict[str, Any] = {}
+    for var in lay.variables:
+        shape = tuple(3 if d == "xyz" else lay.shape[lay.dims.index(d)] for d in var.dims)
+        data[var.name] = (var.dims, np.full(shape, var.fill, dtype=var.dtype), var.attrs)
+    ds = xr.Dataset(data, coords=coords)
+    if spec.points:
+        ds = ds.assign_coords(xyz=("xyz", ["x", "y", "z"]))
+    ds = ds.assign(singular_vars(mech, []))
+    ds = ds.assign(curve_vars(spec, []))
+    ds.attrs.update(lay.attrs)
     return ds
 
 
@@ -194,12 +260,16 @@ def write_dataset(ds: Any, path: str | os.PathLike[str]) -> None:
             os.remove(tmp)
 
 
-def open_dataset(path: str | os.PathLike[str]) -> Any:
-    """Read a sweep, map or design file fully into memory (the file is closed).
+def open_dataset(path: str | os.PathLike[str], lazy: bool = False) -> Any:
+    """Read a sweep, map or design file.
 
     Parameters
     ----------
     path : path
+    lazy : bool
+        Open it lazily: variables are dask arrays in the file's own chunks, read as they
+        are used (a file larger than memory can be summarised and sliced); otherwise
+        read fully into memory and close the file.
 
     Returns
     -------
@@ -213,6 +283,8 @@ def open_dataset(path: str | os.PathLike[str]) -> Any:
     import xarray as xr
 
     try:
+        if lazy:
+            return xr.open_dataset(os.fspath(path), engine="netcdf4", chunks={})
         with xr.open_dataset(os.fspath(path), engine="netcdf4") as ds:
             return ds.load()
     except (OSError, ValueError) as exc:
@@ -232,32 +304,48 @@ def summarize(ds: Any) -> dict[str, Any]:
         absolute angles), ``type``, ``conditions``), ``curves`` (number per type),
         ``complete``.
     """
-    t = ds["type"].values
-    comp = ds["computed"].values
-    out: dict[str, Any] = {
-        "samples": int(t.size),
-        "computed": int(comp.sum()),
-        "assembled": int(ds["assembled"].values.sum()),
-        "complete": bool(int(ds.attrs.get("complete", 0))),
+    # every reduction in one pass over the file (dask) or the arrays (in memory)
+    exprs: dict[str, Any] = {
+        "samples": ds["type"].size,
+        "computed": ds["computed"].sum(),
+        "assembled": ds["assembled"].sum(),
     }
     for code, name in enumerate(TYPE_NAMES):
-        out[f"type_{name}"] = int(np.sum(t == code))
-    r = ds["ratio"].values
-    out["ratio_min"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
-    out["ratio_max"] = float(np.nanmax(r)) if np.isfinite(r).any() else None
-    for v in ds.data_vars:
-        if str(v).startswith("measure_"):
-            m = ds[v].values
-            out[str(v)] = float(np.nanmin(m)) if np.isfinite(m).any() else None
+        exprs[f"type_{name}"] = (ds["type"] == code).sum()
+    extremes = ["ratio", *(str(v) for v in ds.data_vars if str(v).startswith(("measure_", "transmission_"))
+                           and ds[v].dims == ds["type"].dims)]
     if "output_angle" in ds:
-        psi = ds["output_angle"].values
-        out["output_angle_min"] = float(np.nanmin(psi)) if np.isfinite(psi).any() else None
-        out["output_angle_max"] = float(np.nanmax(psi)) if np.isfinite(psi).any() else None
-    for v in ds.data_vars:
-        if str(v).startswith("transmission_"):
-            mu = ds[v].values
-            out[f"{v}_min"] = float(np.nanmin(mu)) if np.isfinite(mu).any() else None
-            out[f"{v}_max"] = float(np.nanmax(mu)) if np.isfinite(mu).any() else None
+        extremes.append("output_angle")
+    for v in extremes:
+        exprs[f"{v}__min"] = ds[v].min(skipna=True)
+        if not v.startswith("measure_"):
+            exprs[f"{v}__max"] = ds[v].max(skipna=True)
+    values = _compute(exprs)
+    out: dict[str, Any] = {
+        "samples": int(values["samples"]),
+        "computed": int(values["computed"]),
+        "assembled": int(values["assembled"]),
+        "complete": bool(int(ds.attrs.get("complete", 0))),
+    }
+    for name in TYPE_NAMES:
+        out[f"type_{name}"] = int(values[f"type_{name}"])
+
+    def finite_or_none(x: Any) -> float | None:
+        x = float(x)
+        return x if math.isfinite(x) else None
+
+    out["ratio_min"] = finite_or_none(values["ratio__min"])
+    out["ratio_max"] = finite_or_none(values["ratio__max"])
+    for v in extremes:
+        if v.startswith("measure_"):
+            out[v] = finite_or_none(values[f"{v}__min"])
+    if "output_angle" in ds:
+        out["output_angle_min"] = finite_or_none(values["output_angle__min"])
+        out["output_angle_max"] = finite_or_none(values["output_angle__max"])
+    for v in extremes:
+        if v.startswith("transmission_"):
+            out[f"{v}_min"] = finite_or_none(values[f"{v}__min"])
+            out[f"{v}_max"] = finite_or_none(values[f"{v}__max"])
     inputs = str(ds.attrs.get("inputs", "")).split(",")
     at_file = {n: float(ds[f"angle_{n}"].attrs.get("at_file", np.nan)) for n in inputs if f"angle_{n}" in ds}
     sing = []
@@ -283,5 +371,33 @@ def summarize(ds: Any) -> dict[str, Any]:
     return out
 
 
-__all__ = ["angle_values", "angle_vars", "curve_vars", "empty_dataset", "open_dataset", "singular_vars", "summarize", "with_results",
-           "write_dataset"]
+def _compute(exprs: dict[str, Any]) -> dict[str, Any]:
+    """Values of xarray reductions, computed together where they are lazy (dask)."""
+    import warnings
+
+    lazy = {k: v for k, v in exprs.items() if getattr(getattr(v, "data", None), "dask", None) is not None}
+    out = {k: (v.values if hasattr(v, "values") else v) for k, v in exprs.items() if k not in lazy}
+    if lazy:
+        import dask
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices
+            got = dask.compute(*(v.data for v in lazy.values()))
+        out.update(dict(zip(lazy, got)))
+    return out
+
+
+__all__ = [
+    "Layout",
+    "Variable",
+    "angle_values",
+    "angle_vars",
+    "curve_vars",
+    "empty_dataset",
+    "layout",
+    "open_dataset",
+    "singular_vars",
+    "summarize",
+    "with_results",
+    "write_dataset",
+]

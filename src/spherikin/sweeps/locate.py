@@ -131,47 +131,141 @@ def locate_1d(
             if ok.any():
                 w[ok] = output_velocities(mech, axes[ok])
                 f2[ok] = type_ii_measure(mech, axes[ok])
+        g_self = np.full(n, np.nan)
+        g_step = np.full(n, np.nan)
+        if ok.any():
+            g_self[ok] = type_i_crossing(w[ok], w[ok])
         pair = ok[:-1] & ok[1:]
-        g_right = np.full(n - 1, np.nan)
         if pair.any():
-            g_right[pair] = type_i_crossing(w[:-1][pair], w[1:][pair])
-        g_left = np.full(n - 1, np.nan)
-        if pair.any():
-            g_left[pair] = type_i_crossing(w[:-1][pair], w[:-1][pair])
-        # only the brackets reach Brent: type I where det(W_p^T W) turns non-positive from
-        # a non-zero left value, type II where det([C; E]) changes sign
-        bracket_i = pair & (g_right <= 0.0) & (g_left != 0.0)
-        bracket_ii = pair & (np.sign(f2[:-1]) != np.sign(f2[1:]))
-        for k in np.nonzero(bracket_i | bracket_ii)[0]:
-            wp = w[k]
+            g_step[1:][pair] = type_i_crossing(w[:-1][pair], w[1:][pair])
+        found = locate_brackets(mech, poser, base, index, brackets_1d(ok, g_self, g_step, f2),
+                                lambda k: float(theta[k]))
+    return merge_located(mech, poser, base, index, found, tol)
 
-            def g1(t: float, wp: FloatArray = wp) -> float:
-                ax = poser.pose(_along(base, index, t))
-                if ax is None:
-                    raise Unassembled
-                return float(type_i_crossing(wp, output_velocities(mech, ax)))
 
-            if bracket_i[k]:
-                r = brent(g1, theta[k], theta[k + 1], g_left[k], g_right[k])
-                if r is not None:
-                    found.append((r, "I"))
+@dataclass(frozen=True)
+class Brackets:
+    """Sample pairs (k, k + 1) of a 1-D sweep that bracket a singularity.
 
-            def g2(t: float) -> float:
-                ax = poser.pose(_along(base, index, t))
-                if ax is None:
-                    raise Unassembled
-                return float(type_ii_measure(mech, ax))
+    Attributes
+    ----------
+    type_i : ndarray of int
+        Left samples k where det(W_k^T W_k+1) <= 0 from a non-zero det(W_k^T W_k).
+    type_i_values : ndarray, shape (m, 2)
+        Those two values (Brent's starting values).
+    type_ii : ndarray of int
+        Where det([C; E]) changes sign.
+    type_ii_values : ndarray, shape (m, 2)
+    folds : ndarray of int
+        Where one sample is assembled and the next is not (or the other way).
+    folds_left_assembled : ndarray of bool
+    """
 
-            if bracket_ii[k]:
-                r = brent(g2, theta[k], theta[k + 1], f2[k], f2[k + 1])
-                if r is not None:
-                    found.append((r, "II"))
-        # the ends of assembled intervals: dead centres (folds)
-        for e in np.nonzero(ok[:-1] != ok[1:])[0]:
-            r = _fold_between(mech, poser, base, index, theta[e], theta[e + 1], bool(ok[e]))
-            if r is not None:
-                found.append((r, "II"))
-    found.sort()
+    type_i: NDArray[np.int_]
+    type_i_values: FloatArray
+    type_ii: NDArray[np.int_]
+    type_ii_values: FloatArray
+    folds: NDArray[np.int_]
+    folds_left_assembled: NDArray[np.bool_]
+
+    def shifted(self, offset: int) -> Brackets:
+        """The same brackets with sample numbers shifted by `offset`."""
+        return Brackets(self.type_i + offset, self.type_i_values, self.type_ii + offset, self.type_ii_values,
+                        self.folds + offset, self.folds_left_assembled)
+
+    @staticmethod
+    def join(parts: list[Brackets]) -> Brackets:
+        """The brackets of consecutive blocks, in order."""
+        if not parts:
+            z = np.zeros(0, dtype=np.int_)
+            return Brackets(z, np.zeros((0, 2)), z, np.zeros((0, 2)), z, np.zeros(0, dtype=bool))
+        return Brackets(*(np.concatenate([getattr(p, f) for p in parts]) for f in (
+            "type_i", "type_i_values", "type_ii", "type_ii_values", "folds", "folds_left_assembled")))
+
+
+def brackets_1d(ok: NDArray[np.bool_], g_self: FloatArray, g_step: FloatArray, f2: FloatArray) -> Brackets:
+    """The bracketing sample pairs of consecutive samples, by array operations.
+
+    Parameters
+    ----------
+    ok : ndarray of bool, shape (n,)
+        Assembled samples.
+    g_self : ndarray, shape (n,)
+        det(W_k^T W_k) (the ``signed_I`` variable).
+    g_step : ndarray, shape (n,)
+        det(W_k-1^T W_k) (``signed_I_step_<input>``; entry 0 unused).
+    f2 : ndarray, shape (n,)
+        det([C; E]) (``signed_II``).
+
+    Returns
+    -------
+    Brackets
+        Left sample numbers k, 0 <= k < n - 1.
+    """
+    pair = ok[:-1] & ok[1:]
+    with np.errstate(invalid="ignore"):
+        b1 = pair & (g_step[1:] <= 0.0) & (g_self[:-1] != 0.0)
+        b2 = pair & (np.sign(f2[:-1]) != np.sign(f2[1:]))
+    k1, k2 = np.nonzero(b1)[0], np.nonzero(b2)[0]
+    kf = np.nonzero(ok[:-1] != ok[1:])[0]
+    return Brackets(k1, np.stack([g_self[k1], g_step[k1 + 1]], axis=-1), k2,
+                    np.stack([f2[k2], f2[k2 + 1]], axis=-1), kf, ok[kf].astype(bool))
+
+
+def locate_brackets(mech: Mechanism, poser: Poser, base: FloatArray, index: int, brackets: Brackets,
+                    theta: Callable[[int], float]) -> list[tuple[float, str]]:
+    """The root in each bracket by Brent's method (radians of the swept input).
+
+    Parameters
+    ----------
+    theta : callable (sample number) -> float
+        The swept input's value (radians) at a sample.
+
+    Returns
+    -------
+    list of (float, str)
+        The roots and the kind of sign change ("I", "II"), unsorted.
+    """
+    found: list[tuple[float, str]] = []
+    for k, (fa, fb) in zip(brackets.type_i, brackets.type_i_values):
+        ta, tb = theta(int(k)), theta(int(k) + 1)
+        ax0 = poser.pose(_along(base, index, ta))
+        if ax0 is None:
+            continue
+        wp = output_velocities(mech, ax0)
+
+        def g1(t: float, wp: FloatArray = wp) -> float:
+            ax = poser.pose(_along(base, index, t))
+            if ax is None:
+                raise Unassembled
+            return float(type_i_crossing(wp, output_velocities(mech, ax)))
+
+        r = brent(g1, ta, tb, float(fa), float(fb))
+        if r is not None:
+            found.append((r, "I"))
+
+    def g2(t: float) -> float:
+        ax = poser.pose(_along(base, index, t))
+        if ax is None:
+            raise Unassembled
+        return float(type_ii_measure(mech, ax))
+
+    for k, (fa, fb) in zip(brackets.type_ii, brackets.type_ii_values):
+        r = brent(g2, theta(int(k)), theta(int(k) + 1), float(fa), float(fb))
+        if r is not None:
+            found.append((r, "II"))
+    for k, left in zip(brackets.folds, brackets.folds_left_assembled):
+        r = _fold_between(mech, poser, base, index, theta(int(k)), theta(int(k) + 1), bool(left))
+        if r is not None:
+            found.append((r, "II"))
+    return found
+
+
+def merge_located(mech: Mechanism, poser: Poser, base: FloatArray, index: int, found: list[tuple[float, str]],
+                  tol: float) -> list[SingularPose]:
+    """Sort the roots, merge those within 1e-9 rad (type I and II together: III) and
+    describe each by the analysis at the pose."""
+    found = sorted(found)
     merged: list[tuple[float, set[str]]] = []
     for value, kind in found:
         if merged and abs(value - merged[-1][0]) <= 1e-9:
@@ -235,4 +329,5 @@ def describe_singular(mech: Mechanism, poser: Poser, values: FloatArray, kinds: 
     return SingularPose(tuple(float(v) for v in values), truth, conditions, kind)
 
 
-__all__ = ["CONDITION_TOL", "LOCATE_XTOL", "SingularPose", "describe_singular", "locate_1d"]
+__all__ = ["CONDITION_TOL", "LOCATE_XTOL", "Brackets", "SingularPose", "brackets_1d", "describe_singular",
+           "locate_1d", "locate_brackets", "merge_located"]

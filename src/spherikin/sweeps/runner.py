@@ -180,4 +180,42 @@ def run_chunks(
     return ds
 
 
-__all__ = ["ResumeError", "check_out", "run_chunks", "start"]
+def dask_client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
+    """A dask.distributed client for `scheduler` and how to release it.
+
+    Parameters
+    ----------
+    scheduler : str, Client or None
+        A scheduler address, a client (kept open), or None or ``"local"`` for a
+        LocalCluster on this machine (closed with the client).
+
+    Returns
+    -------
+    (client, close)
+
+    Raises
+    ------
+    InputError
+        (argument ``"scheduler"``) where the address cannot be reached.
+    """
+    from distributed import Client, LocalCluster
+
+    if isinstance(scheduler, Client):
+        return scheduler, lambda: None
+    if scheduler is None or scheduler == "local":
+        cluster = LocalCluster(dashboard_address=None)
+        client = Client(cluster)
+
+        def close() -> None:
+            client.close()
+            cluster.close()
+
+        return client, close
+    try:
+        client = Client(str(scheduler), timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot connect ({exc})", "scheduler", value=scheduler) from None
+    return client, client.close
+
+
+__all__ = ["ResumeError", "check_out", "dask_client", "run_chunks", "start"]
