@@ -32,22 +32,29 @@ def one_line_paragraphs(text: str) -> str:
     return "\n\n".join(p if p.startswith("\b") else " ".join(p.split()) for p in paragraphs)
 
 
+def _one_line_help(typer_app: typer.Typer) -> None:
+    """Give every command and group of `typer_app`, its sub-apps' included, the help
+    :func:`one_line_paragraphs` of its docstring (or ``help=``)."""
+    for info in typer_app.registered_commands:
+        text = info.help if isinstance(info.help, str) else inspect.getdoc(info.callback)
+        if text:
+            info.help = one_line_paragraphs(text)
+    for group in typer_app.registered_groups:
+        sub = group.typer_instance
+        for holder in (group, sub.info if sub is not None else None):
+            if holder is not None and isinstance(holder.help, str):
+                holder.help = one_line_paragraphs(holder.help)
+        if sub is not None:
+            _one_line_help(sub)
+
+
 class _App(typer.Typer):
-    """The Typer app whose commands' help (the docstring, or ``help=``) is
-    :func:`one_line_paragraphs`, so no command's help has forced line breaks."""
+    """The Typer app whose commands' and groups' help has no forced line breaks
+    (:func:`_one_line_help`, applied when the command line runs)."""
 
-    def command(self, *args: Any, **kwargs: Any) -> Callable[[Any], Any]:
-        decorator = super().command(*args, **kwargs)
-
-        def register(f: Any) -> Any:
-            result = decorator(f)
-            info = self.registered_commands[-1]
-            text = info.help if isinstance(info.help, str) else inspect.getdoc(f)
-            if text:
-                info.help = one_line_paragraphs(text)
-            return result
-
-        return register
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        _one_line_help(self)
+        return super().__call__(*args, **kwargs)
 
 
 app = _App(
@@ -137,11 +144,12 @@ def install_compile_notice(estimate: float | None = None) -> None:
 @app.command("warm", hidden=True)
 def warm_command() -> None:
     """Compile the kernels now, or load them from numba's cache, so that no later command waits (`make install` runs it)."""
-    from ..backends.warm import COMPILE_SECONDS, warm
+    from ..backends.warm import COMPILE_SECONDS
+    from ._warm import warm_all
 
     install_compile_notice(sum(COMPILE_SECONDS.values()))
     try:
-        seconds = warm()
+        seconds = warm_all()
     finally:
         install_compile_notice()
     console.print(f"kernels ready ({seconds:.1f} s)", highlight=False)

@@ -72,9 +72,9 @@ def print_table(table: Table, console: Console | None = None) -> None:
         wide.print(table)
     elif width <= out.width:
         out.print(table)
-    else:
-        out.print(plain_table(table), markup=False, highlight=False, soft_wrap=True)
-        out.print()
+    else:  # written as is: printing would expand the tabs
+        out.file.write(plain_table(table) + "\n\n")
+        out.file.flush()
 
 
 def is_stdout(out: Path | str | None) -> bool:
