@@ -105,14 +105,13 @@ def _screenshot(page_file: Path, out: Path) -> None:
         browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=args)
         page = browser.new_page(viewport={"width": 1100, "height": 1000})
         page.goto(page_file.resolve().as_uri())
-        page.wait_for_selector("#sphere-view .slider-rail-touch-rect")
-        page.wait_for_timeout(800)
-        rail = page.locator("#sphere-view .slider-rail-touch-rect").bounding_box()
+        page.wait_for_function("window.spherikinReport !== undefined && window.spherikinReport.drawn()")
         kinds = page.evaluate("() => window.spherikinFrames.map(f => f.type)")
         k = len(kinds) - 1 - kinds[::-1].index("I") if "I" in kinds else len(kinds) // 3
-        tick = page.locator("#sphere-view .slider-tick-rect").nth(k).bounding_box()
-        page.mouse.click(tick["x"] + tick["width"] / 2, rail["y"] + rail["height"] / 2)
+        page.evaluate(f"window.spherikinReport.go(0, [{k}])")  # the last type I pose
+        page.wait_for_function("window.spherikinReport.drawn()")
         page.wait_for_timeout(800)
-        top = page.locator("#angle").bounding_box()["y"] - 10
-        page.screenshot(path=str(out), clip={"x": 0, "y": top, "width": 1100, "height": rail["y"] + 60 - top})
+        top = page.locator("#controls").bounding_box()["y"]
+        view = page.locator("#sphere-view").bounding_box()
+        page.screenshot(path=str(out), clip={"x": 0, "y": top, "width": 1100, "height": view["y"] + view["height"] - top})
         browser.close()

@@ -10,8 +10,9 @@ controls: a slider per input (arrow keys step one pose), play / pause (the last 
 moved turns, looping over its range), the speed, a click on the map of the input plane
 (both inputs at once) and the located singular poses, each a button.
 
-``window.spherikinReport`` lets a test read the state (``state()``) and set a pose
-(``go(set, index)``).
+``window.spherikinReport`` lets a test read the state (``state()``), set a pose
+(``go(set, index)``) and find the traces drawn per pose (``traces``: one per link, the
+guides, the joints, the primary and the secondary poles, the Kennedy circles).
 """
 
 from __future__ import annotations
@@ -323,7 +324,12 @@ SCRIPT = r"""
     Plotly.newPlot(mapDiv, FIG.map.data, FIG.map.layout, config).then(function () {
       mapDiv.on("plotly_click", function (e) {
         if (!e.points || !e.points.length) { return; }
-        var set = R.sets[FIG.mapSet], p = e.points[0];
+        var set = R.sets[FIG.mapSet], p = {x: e.points[0].x, y: e.points[0].y}, L = mapDiv._fullLayout;
+        if (e.event && L && L.xaxis && L.xaxis.p2d) {  // where the click was (the hover may lag behind)
+          var r = mapDiv.getBoundingClientRect();
+          p = {x: L.xaxis.p2d(e.event.clientX - r.left - L.xaxis._offset),
+               y: L.yaxis.p2d(e.event.clientY - r.top - L.yaxis._offset)};
+        }
         function nearest(vals, v) {
           var best = 0;
           for (var i = 1; i < vals.length; i++) { if (Math.abs(vals[i] - v) < Math.abs(vals[best] - v)) { best = i; } }
@@ -342,6 +348,7 @@ SCRIPT = r"""
                                               home: set.home, located: set.located,
                                               conditions: set.conditions}; }),
     pose: function (s, idx) { return pose(R.sets[s], idx); },
+    traces: T.dynamic,
     drawn: function () { return !busy && !want; }
   };
   var first = R.sets[0];
