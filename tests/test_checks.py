@@ -172,7 +172,7 @@ def test_the_families_give_no_warning() -> None:
     made = [
         families.four_bar(deg(60), deg(20), deg(50), deg(45), deg(30)),
         families.slider_crank(deg(60), deg(20), deg(50), deg(30)),
-        families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(70)),
+        families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(-70)),
         families.three_rrr(deg(60), deg(60), deg(50), deg(40), deg(60)),
     ]
     for data in made:

@@ -119,7 +119,7 @@ def test_trace_reports_the_dead_centre_and_unreachable_steps(tmp_path: Path,
 
 def test_trace_two_inputs_move_together_and_held_inputs(tmp_path: Path,
                                                         capsys: pytest.CaptureFixture[str]) -> None:
-    data = families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(70))
+    data = families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(-70))
     path = write(tmp_path, data, "five")
     out = tmp_path / "five.csv"
     assert main(["trace", path, "--input", "A1=0:20:5", "--input", "A2=0:-20:-5", "--out", str(out)]) == 0
@@ -144,7 +144,7 @@ def test_trace_bad_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[s
 
 
 def test_trace_ranges_of_different_lengths_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    path = write(tmp_path, families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(70)), "f")
+    path = write(tmp_path, families.five_r(deg(50), deg(40), deg(60), deg(60), deg(40), deg(80), deg(-70)), "f")
     assert main(["trace", path, "--input", "A1=0:20:5", "--input", "A2=0:20:10"]) == 2
     assert "same number of steps" in capsys.readouterr().err
 

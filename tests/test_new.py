@@ -1,17 +1,20 @@
-"""`spherikin new` and the mechanism families: arcs, angles, validation, round trips.
+"""`spherikin new FAMILY` and the mechanism families: arcs, angles, validation, round trips.
 
 Every check measures the written file independently (arcs by arccos of dot products of
-the loaded axes, angles from tangent vectors), never against stored outputs.
+the loaded axes, angles from tangent vectors, absolute angles by the file format's rule
+in tests/measure.py), never against stored outputs.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 
+from measure import absolute_angle, fit_error
 from spherikin import families
 from spherikin.cli import main
 from spherikin.errors import InputError
@@ -120,9 +123,9 @@ def test_four_bar_that_cannot_close_is_a_clear_error(tmp_path, capsys):
         (["--ground", "0", "--crank", "20", "--coupler", "70", "--rocker", "50", "--input-angle", "0"], "--ground"),
         (["--ground", "60", "--crank", "180", "--coupler", "70", "--rocker", "50", "--input-angle", "0"], "--crank"),
         (["--ground", "60", "--crank", "-5", "--coupler", "70", "--rocker", "50", "--input-angle", "0"], "--crank"),
-        (["--ground", "60", "--crank", "20", "--rocker", "50", "--input-angle", "0"], "missing --coupler"),
+        (["--ground", "60", "--crank", "20", "--rocker", "50", "--input-angle", "0"], "four-bar: missing --coupler;"),
         (["--ground", "60", "--crank", "20", "--coupler", "70", "--rocker", "50", "--input-angle", "0",
-          "--proximal", "30"], "unexpected option"),
+          "--proximal", "30"], "No such option: --proximal"),
         (["--ground", "60", "--crank", "20", "--coupler", "70", "--rocker", "50", "--input-angle", "0",
           "--branch", "2"], "--branch"),
         (["--ground", "60", "--crank", "20", "--coupler", "70", "--rocker", "50", "--input-angle", "nan"], "finite"),
@@ -140,7 +143,9 @@ def test_unknown_family_and_bad_suffix(tmp_path, capsys):
     assert main(["new", "3-rrr", "--agile-eye", "--out", str(tmp_path / "x.txt")]) == 2
     assert ".yaml" in " ".join(capsys.readouterr().err.split())
     assert main(["new", "four-bar", "--agile-eye", "--out", str(tmp_path / "x.yaml")]) == 2
-    assert "3-rrr preset" in " ".join(capsys.readouterr().err.split())
+    assert "No such option: --agile-eye" in " ".join(capsys.readouterr().err.split())
+    assert main(["new", "FOUR-BAR", "--ground", "60", "--crank", "20", "--coupler", "70", "--rocker", "50",
+                 "--input-angle", "90", "--out", str(tmp_path / "y.yaml")]) == 0  # the family's name in any case
 
 
 def test_slider_crank_arcs_and_guide(tmp_path):
@@ -177,7 +182,7 @@ def test_five_r_arcs_and_angles(tmp_path):
     done = 0
     while done < 8:
         g, p1, d1, d2, p2 = rng.uniform(20, 120, 5)
-        t1, t2 = rng.uniform(30, 150, 2)
+        t1, t2 = rng.uniform(30, 150), rng.uniform(-150, -30)
         out = tmp_path / f"r{done}.yaml"
         code = main(["new", "5r", "--ground", repr(float(g)), "--proximal1", repr(float(p1)), "--distal1", repr(float(d1)),
                      "--distal2", repr(float(d2)), "--proximal2", repr(float(p2)), "--input-angle1", repr(float(t1)),
@@ -192,7 +197,7 @@ def test_five_r_arcs_and_angles(tmp_path):
             assert abs(arc(mech, a, b) - math.radians(want)) < TOL
         ax = {j.name: np.array(j.axis) for j in mech.joints}
         assert abs(angle_at(ax["A1"], ax["A2"], ax["B1"]) - math.radians(t1)) < 1e-11
-        assert abs(-angle_at(ax["A2"], ax["A1"], ax["B2"]) - math.radians(t2)) < 1e-11
+        assert abs(angle_at(ax["A2"], ax["A1"], ax["B2"]) - math.radians(t2)) < 1e-11  # right-handed too
         done += 1
 
 
@@ -229,7 +234,12 @@ def test_agile_eye_preset_is_orthogonal(tmp_path):
     for kind in "AC":
         m = np.array([ax[f"{kind}{k}"] for k in (1, 2, 3)])
         np.testing.assert_allclose(m @ m.T, np.eye(3), atol=TOL)
-    assert main(["new", "3-rrr", "--agile-eye", "--proximal", "30", "--out", str(out)]) == 2
+
+
+def test_the_agile_eye_takes_no_dimensions(tmp_path, capsys):
+    assert main(["new", "3-rrr", "--agile-eye", "--proximal", "30", "--out", str(tmp_path / "e.yaml")]) == 2
+    assert "--agile-eye takes no dimensions; got --proximal" in " ".join(capsys.readouterr().err.split())
+    assert not (tmp_path / "e.yaml").exists()
 
 
 def test_three_rrr_leg_that_cannot_close(tmp_path, capsys):
@@ -263,3 +273,199 @@ def test_family_errors_name_the_argument_not_the_flag(call, argument, shown) -> 
     assert info.value.argument == argument
     assert "--" not in info.value.reason
     assert flag_message(info.value) == shown
+
+
+# ---------------------------------------------------------------------- six-bars, shaper, 3-RRP
+def _close(family, rng, draw, tries=4000):
+    """Random dimensions (degrees) that `family` closes, as (degrees, the file dict)."""
+    for _ in range(tries):
+        dims = draw(rng)
+        try:
+            return dims, family(*(math.radians(v) for v in dims[0]), **dims[1])
+        except InputError:
+            continue
+    raise AssertionError("no closing dimensions drawn")
+
+
+def _signs(rng, *names):
+    return {n: int(rng.choice([1, -1])) for n in names}
+
+
+def _dims(data):
+    mech = mechanism_from_dict(data)
+    return mech, {j.name: np.array(j.axis) for j in mech.joints}
+
+
+def det(a, b, c):
+    return float(np.linalg.det(np.array([a, b, c])))
+
+
+def measured_arc(ax, pair):
+    a, b = pair
+    return math.degrees(float(np.arccos(np.clip(ax[a] @ ax[b], -1, 1))))
+
+
+WATT = ("AD", "AG", "DG", "AB", "BC", "CD", "DE", "CE", "EF", "FG")
+STEPHENSON = ("AD", "AG", "DG", "AB", "BC", "BE", "CE", "CD", "EF", "FG")
+
+
+@pytest.mark.parametrize("kind", ["watt", "stephenson"])
+def test_six_bars_have_their_arcs_angle_sides_and_branches(kind):
+    rng = np.random.default_rng(21)
+    family, pairs = (families.watt, WATT) if kind == "watt" else (families.stephenson, STEPHENSON)
+    third = "rocker_side" if kind == "watt" else "coupler_side"
+    for _ in range(10):
+        (values, signs), data = _close(family, rng, lambda r: (
+            [*r.uniform(15, 120, 10), r.uniform(-180, 180)], _signs(r, "branch", "branch2", "ground_side", third)))
+        mech, ax = _dims(data)
+        assert mech.gruebler_dof == 1 and mech.inputs == ("A",) and len(mech.links) == 6
+        for pair, want in zip(pairs, values):
+            assert abs(measured_arc(ax, pair) - want) < 1e-9, pair
+        assert abs(absolute_angle(mech, "A") - values[10]) < 1e-9  # the file format's rule, written in the tests
+        assert np.sign(det(ax["A"], ax["D"], ax["G"])) == signs["ground_side"]
+        tri = ("C", "D", "E") if kind == "watt" else ("B", "C", "E")
+        assert np.sign(det(*(ax[n] for n in tri))) == signs[third]
+        # branch: C and A on opposite sides of B-D where open
+        assert np.sign(det(ax["B"], ax["D"], ax["C"]) * det(ax["B"], ax["D"], ax["A"])) == -signs["branch"]
+        far = ax["D"] if kind == "watt" else (ax["A"] + ax["D"])
+        assert np.sign(det(ax["E"], ax["G"], ax["F"]) * det(ax["E"], ax["G"], far)) == -signs["branch2"]
+
+
+def test_shaper_has_its_arcs_angle_and_signs():
+    rng = np.random.default_rng(22)
+    names = ("ad", "ab", "de", "ef", "a_guide", "d_guide")
+    for _ in range(10):
+        def draw(r):
+            extra = {k: math.radians(v) for k, v in zip(("b_slot", "d_slot", "e_slot", "f_guide"),
+                                                         r.choice([90.0, r.uniform(40, 140)], 4))}
+            return [*r.uniform(10, 80, 6), r.uniform(-180, 180)], {
+                **extra, **_signs(r, "branch", "branch2", "frame_side", "rocker_side")}
+        (values, options), data = _close(families.shaper, rng, draw)
+        mech, ax = _dims(data)
+        want = dict(zip(names, values))
+        for pair, key in ((("A", "D"), "ad"), (("A", "B"), "ab"), (("D", "E"), "de"), (("E", "F"), "ef"),
+                          (("A", "guide"), "a_guide"), (("D", "guide"), "d_guide")):
+            assert abs(measured_arc(ax, pair) - want[key]) < 1e-9, key
+        for pair, key in ((("B", "slot"), "b_slot"), (("D", "slot"), "d_slot"), (("E", "slot"), "e_slot"),
+                          (("F", "guide"), "f_guide")):
+            assert abs(measured_arc(ax, pair) - math.degrees(options[key])) < 1e-9, key
+        assert abs(absolute_angle(mech, "A") - values[6]) < 1e-9
+        assert np.sign(det(ax["B"], ax["D"], ax["slot"])) == options["branch"]
+        assert np.sign(det(ax["E"], ax["guide"], ax["F"])) == options["branch2"]
+        assert np.sign(det(ax["A"], ax["D"], ax["guide"])) == options["frame_side"]
+        assert np.sign(det(ax["slot"], ax["D"], ax["E"])) == options["rocker_side"]
+        slot, guide = (mech.joints[mech.joint_index[n]] for n in ("slot", "guide"))
+        assert slot.type == guide.type == "slider" and slot.links == ("rocker", "block")
+        for joint, pin in ((slot, "B"), (guide, "F")):  # 'at': the pin brought onto the guide circle
+            assert abs(np.dot(joint.at, joint.axis)) < 1e-12
+            assert np.linalg.norm(np.cross(np.cross(joint.axis, ax[pin]), np.cross(joint.axis, joint.at))) < 1e-12
+
+
+def test_three_rrp_has_its_arcs_and_cones(tmp_path):
+    out = tmp_path / "p.yaml"
+    assert main(["new", "3-rrp", "--proximal", "45", "--base-cone", "35", "--platform-cone", "70",
+                 "--distal", "80", "--platform-twist", "50", "--out", str(out)]) == 0
+    mech = load_file(out)
+    ax = {j.name: np.array(j.axis) for j in mech.joints}
+    x = np.array([1.0, 0.0, 0.0])
+    assert mech.gruebler_dof == 3 and mech.inputs == ("A1", "A2", "A3")
+    for k in "123":
+        assert abs(measured_arc(ax, ("A" + k, "B" + k)) - 45) < 1e-9
+        assert abs(measured_arc(ax, ("B" + k, "S" + k)) - 80) < 1e-9
+        assert abs(math.degrees(math.acos(ax["A" + k] @ x)) - 35) < 1e-9
+        assert abs(math.degrees(math.acos(ax["S" + k] @ x)) - 70) < 1e-9
+        s = mech.joints[mech.joint_index["S" + k]]
+        assert s.type == "slider" and s.links == ("platform", "block" + k) and abs(np.dot(s.at, s.axis)) < 1e-12
+    # the poles are turned by the twist from the base axes about x
+    for k in "123":
+        a, p = ax["A" + k], ax["S" + k]
+        turn = math.degrees(math.atan2(a[1] * p[2] - a[2] * p[1], a[1] * p[1] + a[2] * p[2]))
+        assert abs(turn - 50) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["watt", "stephenson", "shaper"])
+def test_a_family_with_a_builtins_arcs_and_signs_is_that_builtin(name):
+    """The built-in files were written independently of the families."""
+    from spherikin.spec import load_mechanism
+
+    ref = load_mechanism(name)
+    ax = {j.name: np.array(j.axis) for j in ref.joints}
+    angle = math.radians(absolute_angle(ref, "A"))
+
+    def a(p, q):
+        return math.acos(float(np.clip(ax[p] @ ax[q], -1, 1)))
+
+    def opposite(p, q, x, far):
+        return -int(np.sign(det(ax[p], ax[q], ax[x]) * det(ax[p], ax[q], far)))
+
+    def sign(*n):
+        return int(np.sign(det(*(ax[k] for k in n))))
+
+    if name == "watt":
+        data = families.watt(*(a(*p) for p in WATT), angle, branch=opposite("B", "D", "C", ax["A"]),
+                             branch2=opposite("E", "G", "F", ax["D"]), ground_side=sign("A", "D", "G"),
+                             rocker_side=sign("C", "D", "E"))
+    elif name == "stephenson":
+        data = families.stephenson(*(a(*p) for p in STEPHENSON), angle, branch=opposite("B", "D", "C", ax["A"]),
+                                   branch2=opposite("E", "G", "F", ax["A"] + ax["D"]),
+                                   ground_side=sign("A", "D", "G"), coupler_side=sign("B", "C", "E"))
+    else:
+        data = families.shaper(a("A", "D"), a("A", "B"), a("D", "E"), a("E", "F"), a("A", "guide"), a("D", "guide"),
+                               angle, a("B", "slot"), a("D", "slot"), a("E", "slot"), a("F", "guide"),
+                               branch=sign("B", "D", "slot"), branch2=sign("E", "guide", "F"),
+                               frame_side=sign("A", "D", "guide"), rocker_side=sign("slot", "D", "E"))
+    made = mechanism_from_dict(data)
+    assert [j.name for j in made.joints] == [j.name for j in ref.joints]
+    assert [j.links for j in made.joints] == [j.links for j in ref.joints]
+    assert fit_error(ref.axes, made.axes) < 1e-9
+
+
+def test_every_family_gives_its_input_angles_by_the_absolute_angle_rule():
+    """The joints are written in an order that makes the rule pick the family's arcs."""
+    rad = math.radians
+    cases = [
+        (families.four_bar(rad(60), rad(20), rad(70), rad(50), rad(-130)), {"A": -130}),
+        (families.slider_crank(rad(50), rad(20), rad(60), rad(110)), {"A": 110}),
+        (families.five_r(rad(60), rad(45), rad(70), rad(70), rad(45), rad(100), rad(-100)), {"A1": 100, "A2": -100}),
+        (families.watt(*map(rad, (50, 34.2, 32, 22, 52, 43, 47, 82.3, 57, 30, 150)), branch=-1, ground_side=-1),
+         {"A": 150}),
+        (families.shaper(*map(rad, (31, 15, 57, 26, 64.9, 37.4, -60)), branch2=-1, rocker_side=-1), {"A": -60}),
+    ]
+    for data, angles in cases:
+        mech = mechanism_from_dict(data)
+        for joint, want in angles.items():
+            assert abs(absolute_angle(mech, joint) - want) < 1e-9, (mech.name, joint)
+
+
+# ---------------------------------------------------------------------- help
+FAMILY_OPTIONS = {
+    "four-bar": {"--ground", "--crank", "--coupler", "--rocker", "--input-angle"},
+    "slider-crank": {"--ground", "--crank", "--coupler", "--input-angle", "--rocker"},
+    "5r": {"--ground", "--proximal1", "--distal1", "--distal2", "--proximal2", "--input-angle1", "--input-angle2"},
+    "3-rrr": {"--proximal", "--distal", "--base-cone", "--platform-cone", "--platform-twist", "--agile-eye"},
+    "watt": {"--ad", "--ag", "--dg", "--ab", "--bc", "--cd", "--de", "--ce", "--ef", "--fg", "--input-angle",
+             "--branch2", "--ground-side", "--rocker-side"},
+    "stephenson": {"--ad", "--ag", "--dg", "--ab", "--bc", "--be", "--ce", "--cd", "--ef", "--fg", "--input-angle",
+                   "--branch2", "--ground-side", "--coupler-side"},
+    "shaper": {"--ad", "--ab", "--de", "--ef", "--a-guide", "--d-guide", "--input-angle", "--b-slot", "--d-slot",
+               "--e-slot", "--f-guide", "--branch2", "--frame-side", "--rocker-side"},
+    "3-rrp": {"--proximal", "--base-cone", "--platform-cone", "--distal", "--platform-twist"},
+}
+COMMON = {"--out", "--branch", "--name", "--force", "--help"}
+
+
+@pytest.mark.parametrize("family", list(FAMILY_OPTIONS))
+def test_the_help_of_a_family_lists_its_options_only(family, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")
+    assert main(["new", family, "--help"]) == 0
+    listed = set(re.findall(r"(?<![\w-])--[a-z][\w-]*", capsys.readouterr().out))
+    assert listed == FAMILY_OPTIONS[family] | COMMON
+
+
+def test_new_without_a_family_lists_the_families(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")
+    assert main(["new"]) == 2
+    out = capsys.readouterr()
+    text = out.out + out.err
+    assert all(re.search(rf"│ {re.escape(f)}\s", text) for f in families.FAMILIES), text
+    assert set(families.FAMILIES) == set(FAMILY_OPTIONS)

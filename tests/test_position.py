@@ -51,7 +51,7 @@ THETA0 = deg(30)
 SLIDER = {"ground": deg(50), "crank": deg(20), "coupler": deg(60), "rocker": deg(80)}
 FIVE_R = {"ground": deg(50), "proximal1": deg(40), "distal1": deg(60), "distal2": deg(60),
           "proximal2": deg(40)}
-FIVE_R_INPUTS = (deg(80), deg(80))
+FIVE_R_INPUTS = (deg(80), deg(-80))
 
 
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -76,9 +76,9 @@ def family_poses(kind: str, values: dict[str, float]) -> list[np.ndarray]:
                 data = families.four_bar(**CRANK_ROCKER, input_angle=THETA0 + values["A"], branch=branch)
             elif kind == "slider-crank":
                 data = families.slider_crank(**SLIDER, input_angle=THETA0 + values["A"], branch=branch)
-            else:  # the 5R's second input angle is measured left-handed about A2
+            else:  # both input angles are absolute joint angles, right-handed about A1 and A2
                 data = families.five_r(**FIVE_R, input_angle1=FIVE_R_INPUTS[0] + values["A1"],
-                                       input_angle2=FIVE_R_INPUTS[1] - values["A2"], branch=branch)
+                                       input_angle2=FIVE_R_INPUTS[1] + values["A2"], branch=branch)
         except InputError:
             continue
         out.append(mechanism_from_dict(data).axes)

@@ -17,7 +17,8 @@ from rich.markup import escape
 
 from ..errors import AssemblyError, SpecWarning, SpherikinError
 from . import analyze as _analyze  # noqa: F401  (registers commands)
-from . import plot as _plot  # noqa: F401  (registers plot, report, new)
+from . import new as _new  # noqa: F401  (registers new and its families)
+from . import plot as _plot  # noqa: F401  (registers plot, report)
 from . import position as _position  # noqa: F401  (registers trace, modes)
 from . import sweep as _sweep  # noqa: F401  (registers sweep, map, design)
 from ._app import app, err_console, flag_message

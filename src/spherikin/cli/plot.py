@@ -1,4 +1,4 @@
-"""`spherikin plot`, `report` and `new`."""
+"""`spherikin plot` and `report`."""
 
 from __future__ import annotations
 
@@ -9,12 +9,9 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from ..kinematics.grashof import four_bar_grashof
 from ..position import solve_inputs
-from ..spec import mechanism_from_dict
 from ._app import MECH_HELP, app, console, load, parse_input_values
 from ._output import is_stdout, refuse_standard_output, standard_output
-from .analyze import grashof_line
 
 
 def _plot_package():  # type: ignore[no-untyped-def]
@@ -153,114 +150,6 @@ def report_command(
                                  plotly=plotly, progress=update, notify=notes.append)
     for line in notes:
         console.print(line, highlight=False)
-    size = path.stat().st_size / 1e6
-    console.print(f"wrote {path} ({size:.1f} MB" + (", plotly.js inline)" if plotly == "inline" else ")"),
-                  highlight=False)
+    where = "plotly.js inline" if plotly == "inline" else "plotly.js beside it, in plotly.min.js"
+    console.print(f"wrote {path} ({where})", highlight=False)
 
-
-# ---------------------------------------------------------------------- new
-_NEW_HELP = {
-    "four-bar": "--ground --crank --coupler --rocker --input-angle [--branch]",
-    "slider-crank": "--ground --crank --coupler --input-angle [--rocker (guide radius, default 90)] [--branch]",
-    "5r": "--ground --proximal1 --distal1 --distal2 --proximal2 --input-angle1 --input-angle2 [--branch]",
-    "3-rrr": "--proximal --distal --base-cone --platform-cone [--platform-twist] [--branch], or --agile-eye",
-}
-
-
-@app.command("new")
-def new_command(
-    family: Annotated[str, typer.Argument(help="four-bar, slider-crank, 5r or 3-rrr.")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="The mechanism file to write (.yaml, .yml or .json).")],
-    ground: Annotated[float | None, typer.Option(help="Ground arc, degrees (four-bar A-D; 5R A1-A2).")] = None,
-    crank: Annotated[float | None, typer.Option(help="Crank arc A-B, degrees.")] = None,
-    coupler: Annotated[float | None, typer.Option(help="Coupler arc B-C, degrees.")] = None,
-    rocker: Annotated[float | None, typer.Option(help="Rocker arc C-D, degrees (slider-crank: guide radius).")] = None,
-    input_angle: Annotated[
-        float | None, typer.Option(help="Input angle at A from arc A-D to arc A-B, degrees (right-handed about A).")
-    ] = None,
-    proximal1: Annotated[float | None, typer.Option(help="5R arc A1-B1, degrees.")] = None,
-    distal1: Annotated[float | None, typer.Option(help="5R arc B1-C, degrees.")] = None,
-    distal2: Annotated[float | None, typer.Option(help="5R arc C-B2, degrees.")] = None,
-    proximal2: Annotated[float | None, typer.Option(help="5R arc B2-A2, degrees.")] = None,
-    input_angle1: Annotated[float | None, typer.Option(help="5R input angle at A1, degrees.")] = None,
-    input_angle2: Annotated[float | None, typer.Option(help="5R input angle at A2 (mirrored), degrees.")] = None,
-    proximal: Annotated[float | None, typer.Option(help="3-RRR arc A_i-B_i, degrees.")] = None,
-    distal: Annotated[float | None, typer.Option(help="3-RRR arc B_i-C_i, degrees.")] = None,
-    base_cone: Annotated[float | None, typer.Option(help="3-RRR half-angle of the base axes' cone, degrees.")] = None,
-    platform_cone: Annotated[
-        float | None, typer.Option(help="3-RRR half-angle of the platform axes' cone, degrees.")
-    ] = None,
-    platform_twist: Annotated[
-        float | None, typer.Option(help="3-RRR turn of the platform axes from the base axes, degrees (default 60).")
-    ] = None,
-    agile_eye: Annotated[bool, typer.Option("--agile-eye", help="3-RRR: the Agile Eye (all arcs 90, orthogonal axes).")] = False,
-    branch: Annotated[int, typer.Option(help="Assembly branch: +1 (open) or -1 (crossed).")] = 1,
-    name: Annotated[str | None, typer.Option(help="The mechanism's name in the file.")] = None,
-    force: Annotated[bool, typer.Option("--force", help="Overwrite the file if it exists.")] = False,
-) -> None:
-    """Write a mechanism file from a family and its dimensions (arcs and angles in degrees)."""
-    from spherikin import families
-
-    from ..spec import load_file
-
-    options = {
-        "ground": ground, "crank": crank, "coupler": coupler, "rocker": rocker, "input_angle": input_angle,
-        "proximal1": proximal1, "distal1": distal1, "distal2": distal2, "proximal2": proximal2,
-        "input_angle1": input_angle1, "input_angle2": input_angle2, "proximal": proximal, "distal": distal,
-        "base_cone": base_cone, "platform_cone": platform_cone, "platform_twist": platform_twist,
-    }
-    given = {k: v for k, v in options.items() if v is not None}
-    family = family.lower()
-    if family not in families.FAMILIES:
-        raise InputError(f"unknown family {family!r}; families are {', '.join(families.FAMILIES)}")
-    suffix = out.suffix.lower()
-    if suffix not in (".yaml", ".yml", ".json"):
-        raise InputError(f"--out {str(out)!r}: expected a .yaml, .yml or .json file")
-    if out.exists() and not force:
-        raise InputError(f"--out {str(out)!r}: the file exists; give --force to overwrite it")
-    if out.parent and not out.parent.exists():
-        raise InputError(f"--out {str(out)!r}: the directory {str(out.parent)!r} does not exist")
-    rad = {k: math.radians(v) for k, v in given.items()}
-
-    def need(*names: str, optional: tuple[str, ...] = ()) -> list[float]:
-        extra = sorted(set(given) - set(names) - set(optional))
-        if extra:
-            raise InputError(f"{family}: unexpected option(s) {', '.join('--' + e.replace('_', '-') for e in extra)}; "
-                             f"{family} takes {_NEW_HELP[family]}")
-        missing = [n for n in names if n not in given]
-        if missing:
-            raise InputError(f"{family}: missing {', '.join('--' + m.replace('_', '-') for m in missing)}; "
-                             f"{family} takes {_NEW_HELP[family]}")
-        return [rad[n] for n in names]
-
-    data: dict[str, Any]
-    if agile_eye and family != "3-rrr":
-        raise InputError(f"--agile-eye is a 3-rrr preset, not for {family}")
-    if family == "four-bar":
-        g, c, k, r, a = need("ground", "crank", "coupler", "rocker", "input_angle")
-        data = families.four_bar(g, c, k, r, a, branch=branch, name=name)
-    elif family == "slider-crank":
-        g, c, k, a = need("ground", "crank", "coupler", "input_angle", optional=("rocker",))
-        data = families.slider_crank(g, c, k, a, rocker=rad.get("rocker", math.pi / 2), branch=branch, name=name)
-    elif family == "5r":
-        g, p1, d1, d2, p2, a1, a2 = need("ground", "proximal1", "distal1", "distal2", "proximal2", "input_angle1",
-                                         "input_angle2")
-        data = families.five_r(g, p1, d1, d2, p2, a1, a2, branch=branch, name=name)
-    elif agile_eye:
-        need()
-        data = families.agile_eye(name=name)
-    else:
-        p, d, b, c = need("proximal", "distal", "base_cone", "platform_cone", optional=("platform_twist",))
-        data = families.three_rrr(p, d, b, c, rad.get("platform_twist", math.pi / 3), branch=branch, name=name)
-
-    mechanism_from_dict(data, source=f"{family} family")  # validate before writing
-    text = families.dump_text(data, suffix)
-    try:
-        out.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"--out {str(out)!r}: cannot write: {exc.strerror}") from None
-    written = load_file(out)  # the written file validates
-    console.print(f"wrote {out}", highlight=False)
-    grashof = four_bar_grashof(written)
-    if grashof is not None:
-        console.print(grashof_line(grashof), highlight=False)
