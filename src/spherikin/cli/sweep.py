@@ -128,7 +128,8 @@ def _print_summary(summary: dict[str, Any], title: str, names: list[str], locate
 
 def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str] | None, out: Path, resume: bool,
                   tol: float, branch: int | None, chunk: int, curves: bool, json_out: bool, progress: bool,
-                  absolute: list[str] | None = None, trace_point: list[str] | None = None) -> None:
+                  absolute: list[str] | None = None, trace_point: list[str] | None = None,
+                  scheduler: str | None = None) -> None:
     mechanism = load(mech)
     ranges = _ranges(with_absolute(input, absolute), mechanism)
     points = parse_trace_points(trace_point, mechanism)
@@ -139,13 +140,14 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
         raise InputError(f"{kind}: expected {'one' if want == 1 else 'two'} --input NAME=START:STOP:STEP, "
                          f"got {len(ranges)}")
     check_tol(tol)
-    if chunk < 1:
+    if chunk is not None and chunk < 1:
         raise InputError(f"expected a positive number of samples, got {chunk}", "chunk")
     held = _held(hold, mechanism)
     spec = sw.spec_from_ranges(ranges, held, tol, branch, points)
     with _progress(progress and not json_out) as update:
         try:
-            ds = sw.run(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update, curves=curves)
+            ds = sw.run(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update, curves=curves,
+                        scheduler=scheduler)
         except KeyboardInterrupt:
             _interrupted(out)
             raise
@@ -176,14 +178,19 @@ def sweep_command(
     resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     branch: Annotated[int | None, typer.Option(help="Closed-form assembly mode (default: the file's).")] = None,
-    chunk: Annotated[int, typer.Option(help="Samples per chunk.")] = 65536,
+    chunk: Annotated[int | None, typer.Option(
+        help="Samples per chunk, each written to the file as it is done (default 65536 for a sweep, "
+        "262144 for a map).")] = None,
+    scheduler: Annotated[str | None, typer.Option(help=(
+        "Compute the chunks on a dask.distributed cluster: a scheduler address, or 'local' for a LocalCluster "
+        "on this machine; default: in this process."))] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
     """Sweep one input: ratio, every measure and the type at each sample, and every singular pose crossed, located
     to 1e-12 rad. Unreachable samples are masked. Ctrl-C keeps what was computed; --resume completes it."""
     _grid_command("sweep", mech, input, hold, out, resume, tol, branch, chunk, False, json_out, progress,
-                  input_absolute, trace_point)
+                  input_absolute, trace_point, scheduler)
 
 
 @app.command("map")
@@ -197,7 +204,12 @@ def map_command(
     resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     branch: Annotated[int | None, typer.Option(help="Closed-form assembly mode (default: the file's).")] = None,
-    chunk: Annotated[int, typer.Option(help="Samples per chunk.")] = 65536,
+    chunk: Annotated[int | None, typer.Option(
+        help="Samples per chunk, each written to the file as it is done (default 65536 for a sweep, "
+        "262144 for a map).")] = None,
+    scheduler: Annotated[str | None, typer.Option(help=(
+        "Compute the chunks on a dask.distributed cluster: a scheduler address, or 'local' for a LocalCluster "
+        "on this machine; default: in this process."))] = None,
     curves: Annotated[bool, typer.Option(help="Trace the singularity curves.")] = True,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
@@ -205,7 +217,7 @@ def map_command(
     """Map two inputs (the others held): ratio, every measure and the type over the grid, and the type I and II
     curves traced by continuation. Unreachable regions are masked. Ctrl-C keeps what was computed."""
     _grid_command("map", mech, input, hold, out, resume, tol, branch, chunk, curves, json_out, progress,
-                  input_absolute, trace_point)
+                  input_absolute, trace_point, scheduler)
 
 
 @app.command("design")
