@@ -12,13 +12,18 @@ import numpy as np
 import pytest
 
 from spherikin import geometry
+from spherikin import sweeps as sw
 from spherikin.backends import analyze_poses, use_compiled
 from spherikin.backends import compiled as compiled_backend
 from spherikin.backends.plan import analysis_plan
 from spherikin.backends.reference import single_dof_kernel
 from spherikin.errors import InputError
+from spherikin.families import five_r, four_bar
 from spherikin.kinematics.poles import instant_poles
-from spherikin.spec import builtin_names, load_mechanism
+from spherikin.kinematics.velocity import output_velocities, type_ii_measure
+from spherikin.model import Mechanism
+from spherikin.spec import builtin_names, load_mechanism, mechanism_from_dict
+from spherikin.tolerances import TOL
 
 pytestmark = pytest.mark.skipif(not compiled_backend.HAVE_NUMBA, reason="numba not installed")
 
@@ -117,3 +122,149 @@ def test_compiled_scalar_helpers_equal_their_numpy_twins() -> None:
         out = np.empty((3, 3))
         _rodrigues(*axis, angle, out)
         np.testing.assert_allclose(out, geometry.rotation_matrix(axis, angle), atol=1e-14)
+
+
+# ---------------------------------------------------------------------- compiled = reference
+#: Agreement of the compiled kernel with the reference, "to rounding": the measures are
+#: sines and singular values of matrices of unit vectors (of order 1), which LAPACK
+#: itself gives to an absolute accuracy of a few eps; the ratio is a quotient that grows
+#: without bound near type II, so it is compared relatively. Type codes and the
+#: assembled flags must be equal.
+MEASURE_ATOL, MEASURE_RTOL = 1e-13, 1e-12
+RATIO_ATOL, RATIO_RTOL = 1e-13, 1e-11
+
+COMPILED = [n for n in builtin_names() if compiled_backend.available(load_mechanism(n))]
+
+
+def _assert_equal_to_reference(mech: Mechanism, axes: np.ndarray, label: str) -> dict[str, np.ndarray]:
+    """analyze_poses(engine="compiled", signed=True) equals the reference in every variable."""
+    fast = analyze_poses(mech, axes, engine="compiled", signed=True)
+    ref = analyze_poses(mech, axes, engine="numpy", signed=True)
+    assert list(fast) == list(ref)
+    for key, want in ref.items():
+        got = fast[key]
+        assert got.shape == want.shape and got.dtype == want.dtype, (label, key)
+        if want.dtype.kind in "bi":
+            np.testing.assert_array_equal(got, want, err_msg=f"{label}: {key}")
+            continue
+        ratio = key.startswith("ratio")
+        np.testing.assert_allclose(got, want, rtol=RATIO_RTOL if ratio else MEASURE_RTOL,
+                                   atol=RATIO_ATOL if ratio else MEASURE_ATOL, equal_nan=True,
+                                   err_msg=f"{label}: {key}")
+    return fast
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_equals_reference_on_random_poses(name: str) -> None:
+    """Any set of joint axes is a pose to the analysis: random ones, near the file's and
+    far from it, with a few that do not assemble (NaN, inf) among them, in a batch of
+    two dimensions; more than one block of the kernel and a partial last block."""
+    mech = load_mechanism(name)
+    rng = np.random.default_rng(11)
+    near = mech.axes + 0.05 * rng.normal(size=(700, *mech.axes.shape))
+    far = rng.normal(size=(700, *mech.axes.shape))
+    axes = geometry.normalize(np.concatenate([near, far]).reshape(2, 700, *mech.axes.shape))
+    axes[0, 3, 1, 2] = np.nan
+    axes[1, 9] = np.inf
+    out = _assert_equal_to_reference(mech, axes, name)
+    assert not out["assembled"][0, 3] and not out["assembled"][1, 9] and out["assembled"].sum() == 1398
+
+
+def _located(mech: Mechanism, ranges: dict[str, tuple[float, float, float]]) -> tuple[np.ndarray, list[str]]:
+    """The singular poses a 1-D sweep locates (Brent), as input vectors (radians)."""
+    ds = sw.run(mech, sw.spec_from_ranges(ranges), curves=False)
+    swept = mech.inputs.index(next(iter(ranges)))
+    values = np.zeros((ds.sizes["singular"], len(mech.inputs)))
+    values[:, swept] = np.radians(ds[f"singular_{mech.inputs[swept]}"].values)
+    return values, [str(t) for t in ds["singular_type"].values]
+
+
+#: Offsets from a located singular pose (radians): the pose itself, then down to 1e-8
+#: and on to 1e-14 (where [C; e_in] is too near rank loss for the compiled kernel to
+#: certify a type II pose), and out to 1e-2.
+OFFSETS = np.concatenate([[0.0], np.logspace(-14, -2, 25)])
+
+
+def _near(mech: Mechanism, values: np.ndarray, swept: int) -> np.ndarray:
+    """Poses on the sweep's branch at the offsets OFFSETS on both sides of each value."""
+    shifted = np.repeat(values[:, None, :], 2 * len(OFFSETS), axis=1)
+    shifted[:, :, swept] += np.concatenate([OFFSETS, -OFFSETS])
+    axes, _ = sw.Poser(mech).poses(shifted.reshape(-1, len(mech.inputs)))
+    return axes
+
+
+def _near_singular_cases() -> list[tuple[str, Mechanism, dict[str, tuple[float, float, float]]]]:
+    deg = np.pi / 180
+    return [
+        ("four-bar", load_mechanism("four-bar"), {"A": (0, 360, 3)}),
+        ("non-Grashof four-bar", mechanism_from_dict(four_bar(40 * deg, 60 * deg, 35 * deg, 50 * deg, 10 * deg)),
+         {"A": (-180, 180, 2)}),
+        ("5r", load_mechanism("5r"), {"A1": (-180, 180, 2)}),
+        ("5r (other)", mechanism_from_dict(five_r(35 * deg, 45 * deg, 60 * deg, 60 * deg, 45 * deg, 30 * deg,
+                                                  -150 * deg)), {"A2": (-180, 180, 2)}),
+        ("slider-crank", load_mechanism("slider-crank"), {next(iter(load_mechanism("slider-crank").inputs)):
+                                                          (-180, 180, 2)}),
+    ]
+
+
+@pytest.mark.parametrize("case", _near_singular_cases(), ids=lambda c: c[0])
+def test_compiled_equals_reference_near_singular_poses(case: tuple[str, Mechanism, dict]) -> None:
+    """At the located singular poses of sweeps and at offsets from 1e-14 to 1e-2 rad on
+    both sides, every variable (W and f_II included) equals the reference's."""
+    label, mech, ranges = case
+    values, _types = _located(mech, ranges)
+    assert len(values), f"{label}: the sweep locates singular poses"
+    swept = mech.inputs.index(next(iter(ranges)))
+    axes = _near(mech, values, swept)
+    _assert_equal_to_reference(mech, axes, label)
+
+
+def test_doubtful_poses_are_handed_to_the_reference() -> None:
+    """Near a type II pose, sigma_min([C; e_in]) drops below CERTIFY: the compiled kernel
+    does not certify those poses, and analyze_poses takes them from the reference
+    (equal to it, not NaN); far from it every pose is certified."""
+    deg = np.pi / 180
+    mech = mechanism_from_dict(four_bar(40 * deg, 60 * deg, 35 * deg, 50 * deg, 10 * deg))
+    values, types = _located(mech, {"A": (-180, 180, 2)})
+    ii = values[[t == "II" for t in types]]
+    assert len(ii) == 2
+    axes = _near(mech, ii, 0)
+    assembled = np.all(np.isfinite(axes), axis=(1, 2))
+    vals, codes, _w, cert, ok = compiled_backend.run_kernel(mech, axes, TOL)
+    np.testing.assert_array_equal(ok, assembled)
+    doubtful = assembled & ~cert
+    assert doubtful.sum() > 0
+    # what the kernel leaves to the reference: NaN and -1 from the kernel itself
+    assert np.all(np.isnan(vals[compiled_backend.ROW_RANK_II][doubtful])) and np.all(codes[:, doubtful] == -1)
+    # ... where the rank measure is small, and nowhere else
+    out = _assert_equal_to_reference(mech, axes, "hand-over")
+    rank_ii = out["measure_rank_II"]
+    assert np.all(rank_ii[doubtful] <= 1e-6 * (1 + 1e-9))
+    assert np.all(cert[assembled & (rank_ii > 1e-5)])
+    # the handed-over poses' type and signed data are the reference's (type II at the pose)
+    assert np.all(out["type"][doubtful] >= 0)
+    np.testing.assert_allclose(out["f_II"][doubtful], type_ii_measure(mech, axes[doubtful]), rtol=0, atol=0)
+    np.testing.assert_allclose(out["W"][doubtful], output_velocities(mech, axes[doubtful]), rtol=0, atol=0)
+    # away from them every pose is certified: all samples of the input range but the
+    # nearest to its ends
+    grid, _ = sw.Poser(mech).poses(np.linspace(-np.pi, np.pi, 721)[:, None])
+    on = np.all(np.isfinite(grid), axis=(1, 2))
+    rank = analyze_poses(mech, grid, engine="numpy")["measure_rank_II"]
+    clear = on & (rank > 1e-5)
+    assert clear.sum() > 100 and compiled_backend.run_kernel(mech, grid, TOL)[3][clear].all()
+
+
+def test_compiled_outputs_of_the_kernel_and_of_analysis_kernel_agree() -> None:
+    """analysis_kernel (the per-call API) and run_kernel (the in-place rows) are one kernel;
+    one pose (the serial path) and a batch (the parallel path) give the same values."""
+    mech = load_mechanism("3-rrr")
+    rng = np.random.default_rng(4)
+    axes = geometry.normalize(mech.axes + 0.05 * rng.normal(size=(2000, *mech.axes.shape)))
+    res, w, f2, cert = compiled_backend.analysis_kernel(mech, axes, TOL)
+    for e in (0, 777, 1999):
+        one, w1, f1, c1 = compiled_backend.analysis_kernel(mech, axes[e:e + 1], TOL)
+        assert bool(c1[0]) == bool(cert[e])
+        for key in res:
+            np.testing.assert_array_equal(one[key][0], res[key][e], err_msg=key)
+        np.testing.assert_array_equal(w1[0], w[e])
+        assert f1[0] == f2[e] or (np.isnan(f1[0]) and np.isnan(f2[e]))
