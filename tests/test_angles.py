@@ -269,3 +269,28 @@ def test_cli_trace_json_has_angles_and_points(capsys) -> None:
         # a point of the rocker turns about D: its arc to D stays
         assert np.asarray(s["points"][0]) @ d == pytest.approx(p0 @ d, abs=1e-12)
         assert s["output_angle"] is not None and set(s["transmission"]) == {"B", "C"}
+
+
+def test_sweep_and_map_figures_show_the_absolute_angle_beside_the_offset(tmp_path) -> None:
+    pytest.importorskip("matplotlib")
+    from spherikin.plot.maps import map_figure, sweep_figure
+
+    mech = load_mechanism("four-bar")
+    ds = spherikin.sweep(mech, {"A": (-90, 90, 5)}, degrees=True)
+    fig = sweep_figure(ds)
+    fig.canvas.draw()
+    a0 = ds["angle_A"].attrs["at_file"]
+    found = []
+    for ax in fig.axes:
+        for child in ax.child_axes:
+            if "absolute" in child.get_xlabel():
+                lo, hi = child.get_xlim()
+                plo, phi = ax.get_xlim()
+                found.append((lo - plo, hi - phi))
+    assert found and all(abs(d0 - a0) < 1e-9 and abs(d1 - a0) < 1e-9 for d0, d1 in found)
+    m5 = load_mechanism("5r")
+    ds2 = spherikin.map(m5, {"A1": (-20, 20, 5), "A2": (-20, 20, 5)}, degrees=True)
+    fig2 = map_figure(ds2)
+    fig2.canvas.draw()
+    labels = [c.get_xlabel() + c.get_ylabel() for ax in fig2.axes for c in ax.child_axes]
+    assert any("A1: absolute" in t for t in labels) and any("A2: absolute" in t for t in labels)

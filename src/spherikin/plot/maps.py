@@ -128,7 +128,7 @@ def map_figure(ds: Any, measure: str | None = None, fig: Figure | None = None) -
     x = np.asarray(ds[xd].values, dtype=float)
     y = np.asarray(ds[yd].values, dtype=float)
     fig = fig or new_figure((9.0, 7.5))
-    ax = fig.add_axes((0.08, 0.09, 0.6, 0.82))
+    ax = fig.add_axes((0.08, 0.09, 0.57, 0.78))
     values, label = _measure(ds, measure)
     assembled = _assembled(ds)
     if values is not None:
@@ -141,7 +141,7 @@ def map_figure(ds: Any, measure: str | None = None, fig: Figure | None = None) -
             lo = max(float(np.percentile(finite, 2)), hi - 4.0)  # four decades: near-singular is dark
             hi = max(hi, lo + 1e-9)
             mesh = ax.pcolormesh(x, y, shade.T, shading="nearest", cmap="viridis", vmin=lo, vmax=hi, zorder=1)
-            cbar = fig.colorbar(mesh, cax=fig.add_axes((0.7, 0.09, 0.025, 0.82)))
+            cbar = fig.colorbar(mesh, cax=fig.add_axes((0.745, 0.09, 0.025, 0.78)))
             cbar.set_label(f"log10 {label}")
             if finite.size > 4 and np.ptp(finite) > 1e-6 and len(x) > 2 and len(y) > 2:
                 ax.contour(x, y, shade.T, levels=6, colors="white", linewidths=0.6, alpha=0.7, zorder=2)
@@ -183,10 +183,12 @@ def map_figure(ds: Any, measure: str | None = None, fig: Figure | None = None) -
         handles.append(Line2D([], [], ls="", marker="D", ms=6, mfc="#555", mec="white", label="singular pose"))
     ax.set_xlim(float(x.min()), float(x.max()))
     ax.set_ylim(float(y.min()), float(y.max()))
-    ax.set_xlabel(f"{xd} (degrees)")
-    ax.set_ylabel(f"{yd} (degrees)")
-    ax.set_title(_title(ds, "singularity map"))
-    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.8, 0.92), frameon=False, fontsize=8.5)
+    ax.set_xlabel(f"{xd}: offset from the file's pose (degrees)")
+    ax.set_ylabel(f"{yd}: offset from the file's pose (degrees)")
+    absolute_axis(ax, ds, xd, "x")
+    absolute_axis(ax, ds, yd, "y")
+    ax.set_title(_title(ds, "singularity map"), pad=28)
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.83, 0.88), frameon=False, fontsize=8.5)
     return fig
 
 
@@ -300,7 +302,8 @@ def sweep_figure(ds: Any, fig: Figure | None = None) -> Figure:
     if curves and any(np.isfinite(v).any() for v in curves.values()):
         bottom.set_yscale("log")
     bottom.set_ylabel("measures (0 where a condition holds)")
-    bottom.set_xlabel(f"{xd} (degrees)")
+    bottom.set_xlabel(f"{xd}: offset from the file's pose (degrees)")
+    absolute_axis(top, ds, xd, "x")
     for axis in (top, bottom):
         _shade_unassembled(axis, x, assembled)
         axis.grid(True, color="#eeeeee")
@@ -343,6 +346,31 @@ def _singular_labels(fig: Figure, ax: Any, x: np.ndarray, marks: list[tuple[tupl
         ax.annotate(f"{kind}" + (f" ({conds})" if conds else ""), (pos, 1.0), xycoords=("data", "axes fraction"),
                     xytext=(3, -12 - 62 * row), textcoords="offset points", fontsize=8, color=color, rotation=90,
                     va="top")
+
+
+def absolute_axis(ax: Any, ds: Any, dim: str, which: str) -> Any:
+    """A second axis (top for x, right for y) with the input's absolute joint angle
+    (the offset plus the absolute angle at the file's pose, ``angle_<input>.at_file``);
+    None where the dataset does not hold it."""
+    name = f"angle_{dim}"
+    a0 = float(ds[name].attrs.get("at_file", np.nan)) if name in ds else np.nan
+    if not np.isfinite(a0):
+        return None
+
+    def forward(v: Any) -> Any:
+        return np.asarray(v) + a0
+
+    def back(v: Any) -> Any:
+        return np.asarray(v) - a0
+
+    if which == "x":
+        sec = ax.secondary_xaxis("top", functions=(forward, back))
+        sec.set_xlabel(f"{dim}: absolute joint angle (degrees)", fontsize=8.5, color="#555555")
+    else:
+        sec = ax.secondary_yaxis("right", functions=(forward, back))
+        sec.set_ylabel(f"{dim}: absolute (degrees)", fontsize=8.5, color="#555555")
+    sec.tick_params(labelsize=8, colors="#555555")
+    return sec
 
 
 def _shade_unassembled(ax, x: np.ndarray, assembled: np.ndarray) -> None:  # type: ignore[no-untyped-def]
