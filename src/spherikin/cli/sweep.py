@@ -110,17 +110,30 @@ def _print_summary(summary: dict[str, Any], title: str, names: list[str], locate
     for key, value in summary.items():
         if key.startswith("measure_"):
             table.add_row(f"min {key}", _fmt(value, 3))
+    if "output_angle_min" in summary:
+        table.add_row("output angle ψ (deg)", f"{_fmt(summary['output_angle_min'])} to {_fmt(summary['output_angle_max'])}")
+    for key, value in summary.items():
+        if key.startswith("transmission_") and key.endswith("_min"):
+            joint = key[len("transmission_"):-len("_min")]
+            table.add_row(f"transmission angle at {escape(joint)} (deg; 0 or 180: dead centre)",
+                          f"{_fmt(value)} to {_fmt(summary.get(f'transmission_{joint}_max'))}")
     for kind, count in sorted(summary.get("curves", {}).items()):
         table.add_row(f"traced type {kind} curves", str(count))
     print_table(table)
     if located and summary.get("singular"):
-        sing = Table(title="located singular poses (between samples)", caption="inputs: offsets from the file's pose")
+        sing = Table(title="located singular poses (between samples)",
+                     caption="offset: from the file's pose; absolute: the joint angle between the joint's arcs")
         for name in names:
-            sing.add_column(f"{escape(name)} (deg)", justify="right")
+            sing.add_column(f"{escape(name)} offset (deg)", justify="right")
+            sing.add_column(f"{escape(name)} absolute (deg)", justify="right")
         sing.add_column("type")
         sing.add_column("conditions")
         for s in summary["singular"]:
-            sing.add_row(*(f"{s[name]:.10f}" for name in names), s["type"], escape(s["conditions"] or "—"))
+            cells = []
+            for name in names:
+                absolute = s.get("absolute", {}).get(name)
+                cells += [f"{s[name]:.10f}", "—" if absolute is None else f"{absolute:.10f}"]
+            sing.add_row(*cells, s["type"], escape(s["conditions"] or "—"))
         print_table(sing)
     if not summary.get("complete", True):
         console.print("[yellow]incomplete[/yellow]: run again with --resume to complete it")
