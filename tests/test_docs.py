@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from spherikin.cli import main
-from spherikin.spec import InputSpec, JointSpec, MechanismSpec, OutputSpec, builtin_names
+from spherikin.spec import DimensionsSpec, InputSpec, JointSpec, MechanismSpec, OutputSpec, builtin_names
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
@@ -83,7 +83,8 @@ def test_the_json_fields_checked_include_every_level(capsys: pytest.CaptureFixtu
         assert expected in names
 
 
-@pytest.mark.parametrize("model", [MechanismSpec, JointSpec, InputSpec, OutputSpec], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("model", [MechanismSpec, JointSpec, InputSpec, OutputSpec, DimensionsSpec],
+                         ids=lambda m: m.__name__)
 def test_every_file_field_is_documented(model: Any) -> None:
     text = (DOCS / "file-format.md").read_text(encoding="utf-8")
     missing = undocumented(model.model_fields, text)

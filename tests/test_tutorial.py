@@ -1,7 +1,9 @@
 """Runs every command of docs/tutorial.md, in order, and checks the output it shows.
 
 In the tutorial's ``console`` blocks a line starting with ``$ `` is a command; the lines
-after it are its expected output, where ``...`` skips any number of lines. Each shown
+after it are its expected output, where ``...`` skips any number of lines. A ``yaml`` block
+whose first line is ``# file: NAME`` is a file the reader writes: it is written, as shown,
+before the commands run. Each shown
 line must appear in what the command prints (whitespace normalised, so that line
 wrapping does not matter). A command whose shown output starts with ``error:`` must exit
 with status 2, every other with 0.
@@ -47,6 +49,13 @@ def commands() -> list[tuple[str, list[str]]]:
     return out
 
 
+def files() -> dict[str, str]:
+    """The files the tutorial has the reader write: ``yaml`` blocks opening with ``# file: NAME``."""
+    text = TUTORIAL.read_text(encoding="utf-8")
+    return {m.group(1): m.group(0)[len("```yaml\n"):-len("```")]
+            for m in re.finditer(r"```yaml\n# file: (\S+)\n.*?```", text, flags=re.DOTALL)}
+
+
 def figures() -> list[str]:
     return re.findall(r"!\[[^\]]*\]\(figures/tutorial/([^)]+)\)", TUTORIAL.read_text(encoding="utf-8"))
 
@@ -61,11 +70,16 @@ def test_the_tutorial_has_commands():
     assert all(c.startswith("spherikin ") for c, _ in cmds), "the tutorial runs spherikin commands only"
     names = {shlex.split(c)[1] for c, _ in cmds}
     assert {"new", "analyze", "plot", "trace", "sweep", "map", "report"} <= names
+    written = files()
+    assert any("dimensions:" in body for body in written.values()), "a file written from its arcs"
+    assert all(any(name in c for c, _ in cmds) for name in written), "every file written is used"
 
 
 def test_every_command_of_the_tutorial(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("COLUMNS", "80")
+    for name, body in files().items():
+        (tmp_path / name).write_text(body, encoding="utf-8")
     for command, expected in commands():
         argv = shlex.split(command)[1:]
         code = main(argv)
