@@ -161,7 +161,7 @@ def test_each_command_help_has_no_forced_line_break(capsys: pytest.CaptureFixtur
 # ---------------------------------------------------------------------- tables
 def test_print_table_keeps_every_cell(monkeypatch: pytest.MonkeyPatch) -> None:
     numbers = ["0.123456789012345", "-98765.4321098765", "1.5e-300"]
-    table = Table(title="numbers")
+    table = Table(title="numbers", caption="[italic]a caption[/italic]")
     table.add_column("name")
     table.add_column("value", justify="right")
     for k, v in enumerate(numbers):
@@ -169,7 +169,8 @@ def test_print_table_keeps_every_cell(monkeypatch: pytest.MonkeyPatch) -> None:
     # a narrow terminal: plain, tab-separated, unstyled, whole
     buf = io.StringIO()
     _output.print_table(table, Console(file=buf, force_terminal=True, width=20, color_system=None))
-    assert buf.getvalue().splitlines()[:5] == ["numbers", "name\tvalue", *(f"n{k}\t{v}" for k, v in enumerate(numbers))]
+    assert buf.getvalue().splitlines()[:6] == ["numbers", "name\tvalue", *(f"n{k}\t{v}" for k, v in enumerate(numbers)),
+                                               "a caption"]
     # a terminal wide enough: the rich table
     buf = io.StringIO()
     _output.print_table(table, Console(file=buf, force_terminal=True, width=100, color_system=None))

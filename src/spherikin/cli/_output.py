@@ -44,7 +44,7 @@ def _plain(cell: object) -> str:
 
 def plain_table(table: Table) -> str:
     """`table` as plain text: the title, then the header and one line per row, the
-    cells separated by tabs, unstyled."""
+    cells separated by tabs, unstyled, then the caption."""
     columns = table.columns
     lines = [] if table.title is None else [_plain(table.title)]
     if table.show_header:
@@ -52,6 +52,8 @@ def plain_table(table: Table) -> str:
     cells = [[_plain(v) for v in c.cells] for c in columns]
     for row in zip(*cells):
         lines.append("\t".join(row))
+    if table.caption is not None:
+        lines.append(_plain(table.caption))
     return "\n".join(lines)
 
 
