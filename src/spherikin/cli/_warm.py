@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 
-from ..backends.jit import MIN_BATCH
+from ..backends.jit import HAVE_NUMBA, MIN_BATCH
 from ..backends.warm import warm
 
 
@@ -24,6 +24,8 @@ def warm_all() -> float:
     from ..position import trace_path
     from ..spec import load_mechanism
 
+    if not HAVE_NUMBA:
+        return 0.0
     start = time.perf_counter()
     warm()
     side = int(np.ceil(np.sqrt(MIN_BATCH)))

@@ -258,10 +258,10 @@ def design_command(
         raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
     spec = dz.DesignSpec(params, dz.default_inputs(mechanism, given), tol)
-    if scheduler != "inline":  # compile here, once, with the notice: the workers then load the kernel
-        from ..backends.warm import warm
+    if scheduler != "inline":  # compile here, once, with the notice: the workers then load the kernels
+        from ._warm import warm_all
 
-        warm(("poses",))
+        warm_all()
     with _progress(progress and not json_out) as update:
         try:
             ds = dz.run_design(mechanism, spec, out, scheduler=scheduler, chunk=chunk, resume=resume,
