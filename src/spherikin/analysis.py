@@ -22,14 +22,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .backends import single as single_pose
+from .backends import single_solve
 from .backends.plan import SubPlan, analysis_plan
-from .backends.reference import RELATION_POLES, SubArrays, multi_dof_kernel, single_dof_kernel
+from .backends.reference import (
+    RELATION_POLES,
+    SubArrays,
+    _sub_of,
+    multi_dof_kernel,
+    single_dof_kernel,
+)
 from .errors import InputError, SpherikinError
 from .kinematics.angles import PoseAngles, point_paths, pose_angles
-from .kinematics.grashof import GrashofClass, four_bar_grashof
+from .kinematics.grashof import GrashofClass, four_bar_grashof, grashof_of_arcs
 from .kinematics.poles import InstantPoles, instant_poles, kennedy_poles
 from .kinematics.singularity import (
     CONDITIONS_1DOF,
+    POINT_OUTPUT_NOTE,
     STATEMENTS_NDOF,
     TYPE_NAMES,
     MultiDofResult,
@@ -166,7 +175,8 @@ def check_tol(tol: float) -> float:
     return float(tol)
 
 
-def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL) -> PoseAnalysis:
+def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL, *,
+                 engine: str = "auto") -> PoseAnalysis:
     """Analyse one pose: mobility and instantaneous dof, every instant pole, the
     input-output relation and the singularity classification.
 
@@ -177,6 +187,10 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
         The pose; the mechanism's own by default.
     tol : float
         Tolerance of the singularity conditions (dimensionless measures).
+    engine : {"auto", "numpy"}
+        ``"auto"``: the compiled single-pose kernels of :mod:`spherikin.backends.single`
+        where numba is installed; ``"numpy"``: the NumPy reference (the same results to
+        rounding).
 
     Returns
     -------
@@ -185,7 +199,7 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     Raises
     ------
     InputError
-        If `tol` is not a positive number.
+        If `tol` is not a positive number, or for an unknown `engine`.
 
     Examples
     --------
@@ -195,6 +209,15 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     (1, 'none')
     """
     check_tol(tol)
+    if engine not in ("auto", "numpy"):
+        raise InputError(f"expected 'auto' or 'numpy', got {engine!r}", "engine")
+    if engine == "auto" and single_pose.available():
+        return _analyze_compiled(mech, axes, tol)
+    return _analyze_reference(mech, axes, tol)
+
+
+def _analyze_reference(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
+    """analyze_pose by the NumPy reference."""
     angles = pose_angles(mech, axes)
     if axes is not None:
         mech = mech.with_axes(axes)
@@ -222,6 +245,72 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     multi = multi_dof_result(mech, multi_dof_kernel(mech, axes, tol, subs=tuple(arrays)), tol)
     subs_out = tuple(SubMechanismAnalysis(s, p) for s, p in zip(multi.submechanisms, sub_poles))
     return PoseAnalysis(mech, dof, inst, poles, None, None, multi.singularity, subs_out, angles=angles)
+
+
+def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
+    """analyze_pose by the compiled kernels of :mod:`spherikin.backends.single`."""
+    sp = single_pose.single_plan(mech)
+    plan = sp.plan
+    if axes is None:
+        posed, raw = mech, np.ascontiguousarray(mech.axes)
+        ax = raw
+    else:
+        posed = single_pose.posed(mech, axes)
+        raw = np.ascontiguousarray(axes, dtype=float)
+        ax = posed.axes
+    absolute, offset, extra = single_pose.angles_of(sp, raw)
+    psi = None if sp.angles[4] < 0 else np.asarray(extra[0])
+    angles = PoseAngles(sp.joints, absolute, offset, psi, {name: np.abs(absolute[j]) for name, j in sp.transmission})
+    grashof = None
+    if sp.four_bar_links is not None:
+        grashof = grashof_of_arcs((float(extra[1]), float(extra[2]), float(extra[3]), float(extra[4])),
+                                  sp.four_bar_links)
+    res = single_pose.run(sp.whole, ax, tol)
+    out = res[5].tolist()
+    if out[single_pose.FALLBACK]:
+        return _analyze_reference(mech, axes, tol)
+    poles = InstantPoles(single_pose.poles_of(sp.whole, res), mech.links)
+    dof, inst = mech.gruebler_dof, len(mech.joints) - res[1]
+    rank_i, rank_ii = out[single_pose.RANK_I], out[single_pose.RANK_II]
+    if plan.output_point is not None:
+        truth = TYPE_NAMES[int(rank_i <= tol) + 2 * int(rank_ii <= tol)]
+        sing = Singularity(truth, [], {"rank_I": rank_i, "rank_II": rank_ii}, None,
+                           POINT_OUTPUT_NOTE.format(joint=mech.output.point))
+        return PoseAnalysis(posed, dof, inst, poles, None, None, sing, () if len(mech.inputs) > 1 else None,
+                            grashof, angles)
+    if len(mech.inputs) == 1:
+        rel = _compiled_relation(sp.whole, res[5], mech.inputs[0], tol)
+        return PoseAnalysis(posed, dof, inst, poles, rel.ratio, rel, rel.singularity, grashof=grashof, angles=angles)
+    results, sub_poles, subs = [], [], []
+    for t in sp.subs:
+        r = single_pose.run(t, ax, tol)
+        if r[5][single_pose.FALLBACK]:
+            return _analyze_reference(mech, axes, tol)
+        results.append(r[5])
+        sub_poles.append(InstantPoles(single_pose.poles_of(t, r), mech.links))
+        subs.append(SubMechanism(t.sub.input, t.sub.locked, _compiled_relation(t, r[5], t.sub.input, tol)))
+    multi = _compiled_multi(mech, tuple(subs), [t.sub for t in sp.subs], results, rank_i, rank_ii, tol)
+    subs_out = tuple(SubMechanismAnalysis(s, p) for s, p in zip(multi.submechanisms, sub_poles))
+    return PoseAnalysis(posed, dof, inst, poles, None, None, multi.singularity, subs_out, angles=angles)
+
+
+def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: float) -> SingleDofResult:
+    """The SingleDofResult of a kernel's result vector."""
+    v = res.tolist()
+    sub = tables.sub
+    poles = {name: res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
+    o = single_pose
+    return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,
+                          sub.same_reference, v[o.UNDETERMINED] == 1.0, poles,
+                          (v[o.RATIO], v[o.RATIO_POLES], v[o.RATIO_VELOCITY], v[o.COEF_A], v[o.COEF_B]), tol)
+
+
+def _compiled_multi(mech: Mechanism, subs: tuple[SubMechanism, ...], plans: Sequence[SubPlan],
+                    results: Sequence[FloatArray], rank_i: float, rank_ii: float, tol: float) -> MultiDofResult:
+    """Statements 1a, 1b, 2, 3 (:func:`multi_dof_kernel`) from the sub-mechanisms' results."""
+    measures, holds, truth, paper = single_pose.statements(plans, results, rank_i, rank_ii, tol)
+    return _multi_result(mech, subs, all(sp.applicable for sp in plans), measures, holds,
+                         (rank_i, rank_ii, truth, paper))
 
 
 def _sub_analysis(mech: Mechanism, axes: FloatArray, sub: SubPlan, tol: float) -> tuple[SubArrays, InstantPoles]:
@@ -265,7 +354,13 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
     'none'
     """
     check_tol(tol)
-    axes = solve_inputs(mech, inputs) if inputs else None
+    axes = None
+    if inputs:
+        # a single dyad's path proved inside gives the closed form at once; the continuation
+        # otherwise (and its errors)
+        axes = single_solve.solve(mech, inputs)
+        if axes is None:
+            axes = solve_inputs(mech, inputs)
     return analyze_pose(mech, axes, tol)
 
 
@@ -280,15 +375,21 @@ def _vec(x: FloatArray) -> FloatArray | None:
 
 
 def _note_1dof(k: SubArrays, conditions: list[str], truth: str, paper: str) -> str | None:
+    return _note(k.same_reference, bool(k.undetermined), conditions, truth, paper)
+
+
+def _note(same_reference: bool, undetermined: bool, conditions: list[str], truth: str, paper: str) -> str | None:
+    """The note of a single-dof result where the pole conditions and the rank truth differ
+    (or where f = k makes 8a the discarded common factor)."""
     if truth == paper:
-        if k.same_reference and ("8a" in conditions):
+        if same_reference and ("8a" in conditions):
             return ("conditions 8a and 9a coincide here (f = k): P_of = P_if is the common factor that the "
                     "paper discards" + ("; no singularity by the rank truth" if truth == "none" else ""))
         return None
     parts = [f"the pole conditions give type {paper}, the rank truth of the loop equations gives {truth}"]
-    if bool(k.undetermined):
+    if undetermined:
         parts.append("a pole of the relation is not determined (its Kennedy great circles coincide)")
-    if k.same_reference and "8a" in conditions:
+    if same_reference and "8a" in conditions:
         parts.append("P_of = P_if (8a = 9a for f = k) is the paper's discarded common factor")
     elif conditions:
         parts.append(
@@ -302,20 +403,32 @@ def _note_1dof(k: SubArrays, conditions: list[str], truth: str, paper: str) -> s
 
 def single_dof_result(k: SubArrays, input_joint: str, tol: float = TOL) -> SingleDofResult:
     """The result value of one pose from a :func:`single_dof_kernel` output (batch shape ())."""
-    measures = {name: float(k.measures[name]) for name in CONDITIONS_1DOF}
-    measures["rank_I"] = float(k.rank_I)
-    measures["rank_II"] = float(k.rank_II)
+    values = [float(k.measures[name]) for name in CONDITIONS_1DOF] + [float(k.rank_I), float(k.rank_II)]
+    return _single_result(input_joint, values, int(k.type), int(k.paper_type), k.applicable, k.same_reference,
+                          bool(k.undetermined), {name: k.pole(name) for name in RELATION_POLES},
+                          (k.ratio, k.ratio_poles, k.ratio_velocity, k.a, k.b), tol)
+
+
+def _single_result(input_joint: str, values: Sequence[float], truth_code: int, paper_code: int, applicable: bool,
+                   same_reference: bool, undetermined: bool, poles: Mapping[str, FloatArray],
+                   numbers: Sequence[Any], tol: float) -> SingleDofResult:
+    """The result value from the measures 8a..9b, rank_I, rank_II (`values`), the type codes,
+    the six poles and (ratio, ratio_poles, ratio_velocity, a, b)."""
+    measures = dict(zip(CONDITIONS_1DOF, values))
+    measures["rank_I"] = values[4]
+    measures["rank_II"] = values[5]
     conditions = [name for name in CONDITIONS_1DOF if measures[name] <= tol]
-    truth = TYPE_NAMES[int(k.type)]
-    if not k.applicable:
+    truth = TYPE_NAMES[truth_code]
+    if not applicable:
         sing = Singularity(truth, [], {"rank_I": measures["rank_I"], "rank_II": measures["rank_II"]}, None,
                            NOT_APPLICABLE_NOTE)
     else:
-        paper = TYPE_NAMES[int(k.paper_type)]
-        sing = Singularity(truth, conditions, measures, paper, _note_1dof(k, conditions, truth, paper))
-    poles = {name: _vec(k.pole(name)) for name in RELATION_POLES}
-    return SingleDofResult(input_joint, _f(k.ratio), _f(k.ratio_poles), _f(k.ratio_velocity), _f(k.a), _f(k.b),
-                           poles, sing)
+        paper = TYPE_NAMES[paper_code]
+        sing = Singularity(truth, conditions, measures, paper,
+                           _note(same_reference, undetermined, conditions, truth, paper))
+    ratio, ratio_poles, ratio_velocity, a, b = (_f(x) for x in numbers)
+    return SingleDofResult(input_joint, ratio, ratio_poles, ratio_velocity, a, b,
+                           {name: _vec(p) for name, p in poles.items()}, sing)
 
 
 def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_joint: str | None = None,
@@ -345,6 +458,11 @@ def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_jo
     """
     axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
     input_joint = input_joint or mech.inputs[0]
+    if single_pose.available() and axes.shape == (len(mech.joints), 3) and input_joint in mech.joint_index:
+        tables = single_pose.single_dof_tables(mech, _sub_of(mech, input_joint, tuple(locked)))
+        out = single_pose.run(tables, np.ascontiguousarray(axes), tol)[5]
+        if not out[single_pose.FALLBACK]:  # NaN axes give NaN results and fall back too
+            return _compiled_relation(tables, out, input_joint, tol)
     return single_dof_result(single_dof_kernel(mech, axes, input_joint, tuple(locked), tol), input_joint, tol)
 
 
@@ -353,14 +471,24 @@ def multi_dof_result(mech: Mechanism, k: Any, tol: float = TOL) -> MultiDofResul
     plan = analysis_plan(mech)
     subs = tuple(SubMechanism(sp.input, sp.locked, single_dof_result(s, sp.input, tol))
                  for sp, s in zip(plan.subs, k.subs))
+    return _multi_result(mech, subs, all(s.applicable for s in k.subs),
+                         {name: float(v) for name, v in k.measures.items()},
+                         {name: bool(v) for name, v in k.holds.items()},
+                         (float(k.rank_I), float(k.rank_II), int(k.type), int(k.paper_type)))
+
+
+def _multi_result(mech: Mechanism, subs: tuple[SubMechanism, ...], applicable_all: bool,
+                  measures_all: Mapping[str, float], holds: Mapping[str, bool],
+                  truths: tuple[float, float, int, int]) -> MultiDofResult:
+    """The result value from the sub-mechanisms, statements 1a..3 and (rank_I, rank_II,
+    type code, paper type code)."""
     n = len(mech.inputs)
     applicable = [name for name in STATEMENTS_NDOF if not (name == "1b" and n < 3) and not (name == "3" and n < 2)]
-    measures = {name: float(k.measures[name]) for name in applicable}
-    measures["rank_I"] = float(k.rank_I)
-    measures["rank_II"] = float(k.rank_II)
-    conditions = [name for name in STATEMENTS_NDOF if bool(k.holds[name])]
-    truth, paper = TYPE_NAMES[int(k.type)], TYPE_NAMES[int(k.paper_type)]
-    if not all(s.applicable for s in k.subs):
+    measures = {name: measures_all[name] for name in applicable}
+    measures["rank_I"], measures["rank_II"] = truths[0], truths[1]
+    conditions = [name for name in STATEMENTS_NDOF if holds[name]]
+    truth, paper = TYPE_NAMES[truths[2]], TYPE_NAMES[truths[3]]
+    if not applicable_all:
         return MultiDofResult(subs, Singularity(truth, [], {m: measures[m] for m in ("rank_I", "rank_II")}, None,
                                                 NOT_APPLICABLE_NDOF_NOTE))
     note: str | None = None

@@ -284,6 +284,20 @@ def four_bar_arcs(mech: Mechanism) -> tuple[float, float, float, float] | None:
     return float(arcs[0]), float(arcs[1]), float(arcs[2]), float(arcs[3])
 
 
+@lru_cache(maxsize=1024)
+def grashof_of_arcs(arcs: tuple[float, float, float, float], links: tuple[str, str, str, str],
+                    tol: float = GRASHOF_TOL) -> GrashofClass:
+    """:func:`grashof_class`, memoised on its arguments (every pose of a four-bar has its
+    file's arcs, so its class is computed once).
+
+    Raises
+    ------
+    InputError
+        As :func:`grashof_class`.
+    """
+    return grashof_class(arcs, links, tol)
+
+
 def four_bar_grashof(mech: Mechanism, tol: float = GRASHOF_TOL) -> GrashofClass | None:
     """The Grashof class of a spherical four-bar, its links named as in the file.
 
@@ -296,4 +310,4 @@ def four_bar_grashof(mech: Mechanism, tol: float = GRASHOF_TOL) -> GrashofClass 
     arcs = four_bar_arcs(mech)
     if roles is None or arcs is None:
         return None
-    return grashof_class(arcs, roles.links, tol)
+    return grashof_of_arcs(arcs, roles.links, tol)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -99,7 +100,7 @@ def solve_inputs_batch(
     ok = np.zeros(total, dtype=bool)
     todo = np.ones(total, dtype=bool)
     plan = dyad_plan(mech)
-    fast = _fast_dyad_data(mech, plan)
+    fast = fast_dyad_data(mech)
     if fast is not None and plan is not None:
         signs = fast[-1]
         for start in range(0, total, max(1, step // 4)):
@@ -143,6 +144,14 @@ def solve_inputs_batch(
 
 #: Largest change of the dyad arc |p q| between two samples of the fast batch check (radians).
 _FAST_SAMPLE_ARC = 0.05
+
+
+@lru_cache(maxsize=64)
+def fast_dyad_data(mech: Mechanism) -> tuple[Any, ...] | None:
+    """What the exact reachability of a single dyad needs (built once per mechanism):
+    ``((V_p, input of p), (V_q, input of q), lo, hi, file signs)`` as
+    :func:`_fast_reachability` reads it, or None where it does not apply."""
+    return _fast_dyad_data(mech, dyad_plan(mech))
 
 
 def _fast_dyad_data(mech: Mechanism, plan: DyadPlan | None) -> tuple[Any, ...] | None:
