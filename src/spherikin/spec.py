@@ -220,7 +220,8 @@ def _first_error(exc: ValidationError) -> SpecError:
 
 
 def mechanism_from_dict(data: Any, source: str | None = None) -> Mechanism:
-    """Validate parsed file data and build a :class:`Mechanism`.
+    """Validate parsed file data and build a :class:`Mechanism`; a file that gives
+    ``dimensions`` instead of axes is assembled (:func:`spherikin.assembly.assemble`).
 
     Raises
     ------
