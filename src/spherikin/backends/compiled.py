@@ -184,6 +184,8 @@ def _analyze_block(start: int, stop: int, axes: Any, dummy: Any, classes: Any, n
     sig = np.empty(B)
     good = np.empty(B, dtype=np.bool_)
     rr = np.empty((2, B))
+    om = np.empty((3, B))
+    bnd = np.empty((6, B))
     # per sub: the squared Frobenius norm of C (rows of unit axes and selector rows)
     frob = np.empty(n_sub)
     for s in range(n_sub):
@@ -245,14 +247,14 @@ def _analyze_block(start: int, stop: int, axes: Any, dummy: Any, classes: Any, n
                     a, b = li, lk
                 else:
                     a, b = lk, lf
-                pole_lanes(nb, ax, path, a, b, classes[s, a], classes[s, b], x1[0], geo, tol, poles, t)
+                pole_lanes(nb, ax, path, a, b, classes[s, a], classes[s, b], x1[0], geo, tol, poles, t, om)
             if same_fk:
                 for c in range(3):
                     for e in range(nb):
                         poles[4, c, e] = poles[0, c, e]
                         poles[5, c, e] = np.nan
             res = subres[s]
-            relation_lanes(nb, ax, path, joint, o_link, k_link, same_fk, tol, poles, x1[0], scale, res)
+            relation_lanes(nb, ax, path, joint, o_link, k_link, same_fk, tol, poles, x1[0], scale, res, om)
             # rank truth: [C; e_in] (certified idle-free where its sigma_min is not small)
             # and [C; output map], in the basis of the QR of C^T above. For a sub of an
             # n-dof mechanism the bound |det M| / ||M||_F^(J-1) (det [C; e_in] and
@@ -267,22 +269,31 @@ def _analyze_block(start: int, stop: int, axes: Any, dummy: Any, classes: Any, n
                 den = 1.0 + 1e-12
                 for _p in range(n_j - 1):
                     den *= root
+                # bnd[0..2]: squared norms of the output map's rows, bnd[3..5]: those rows
+                # times the motion
+                for c in range(6):
+                    for e in range(nb):
+                        bnd[c, e] = 0.0
+                for j in range(n_j):
+                    rel = path[o_link, j] - path[k_link, j]
+                    for c in range(3):
+                        for e in range(nb):
+                            coef = rel * ax[j, c, e]
+                            bnd[c, e] += coef * coef
+                            bnd[3 + c, e] += coef * x1[0, j, e]
+                # om[c]: ||[C; row c]||_F^(J-1), a little enlarged (a bound for certain)
+                for c in range(3):
+                    for e in range(nb):
+                        bnd[c, e] = math.sqrt(frob[s] + bnd[c, e])
+                        om[c, e] = 1.0 + 1e-12
+                    for _p in range(n_j - 1):
+                        for e in range(nb):
+                            om[c, e] *= bnd[c, e]
                 for e in range(nb):
                     b_ii = abs(det_r[e] * x1[0, joint, e]) / den
                     res[S_RANK_II, e] = b_ii if b_ii > CERTIFY else -1.0
-                    b_i = 0.0
-                    for c in range(3):
-                        r2 = 0.0
-                        wc = 0.0
-                        for j in range(n_j):
-                            coef = (path[o_link, j] - path[k_link, j]) * ax[j, c, e]
-                            r2 += coef * coef
-                            wc += coef * x1[0, j, e]
-                        root_i = math.sqrt(frob[s] + r2)
-                        den_i = 1.0 + 1e-12
-                        for _p in range(n_j - 1):
-                            den_i *= root_i
-                        b_i = max(b_i, abs(wc * det_r[e]) / den_i)
+                    b_i = max(abs(bnd[3, e] * det_r[e]) / om[0, e], abs(bnd[4, e] * det_r[e]) / om[1, e],
+                              abs(bnd[5, e] * det_r[e]) / om[2, e])
                     res[S_RANK_I, e] = b_i if (b_ii > CERTIFY and b_i > tol) else -1.0
             for e in range(nb):
                 lanes[cnt] = e

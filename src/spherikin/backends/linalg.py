@@ -171,7 +171,8 @@ def _tri_smallest_lanes(g: Any, n: int, cnt: int, v: Any, pw: Any, sc: Any, lam:
                 for q in range(cnt):
                     g[i, j, q] -= v[i, q] * pw[j, q] + pw[i, q] * v[j, q]
         for q in range(cnt):
-            g[k + 1, k, q] = sc[1, q] if sc[2, q] != 0.0 else g[k + 1, k, q]
+            old = g[k + 1, k, q]
+            g[k + 1, k, q] = sc[1, q] if sc[2, q] != 0.0 else old
     # Laguerre's method from 0; state: 0 running, 1 settled (lam), 2 failed (-1)
     for q in range(cnt):
         lam[q] = 0.0
@@ -202,17 +203,19 @@ def _tri_smallest_lanes(g: Any, n: int, cnt: int, v: Any, pw: Any, sc: Any, lam:
             den = gg - math.sqrt(max(0.0, rad))
             step = -n / den
             at_root = p1 <= 0.0
-            finite = abs(p1) < np.inf and abs(dp1) < np.inf and abs(ddp1) < np.inf
-            fail = (not at_root) and ((not finite) or den == 0.0)
-            done = at_root or ((not fail) and step <= 4e-16 * lam[q])
+            finite = (abs(p1) < np.inf) & (abs(dp1) < np.inf) & (abs(ddp1) < np.inf)
+            fail = (not at_root) & ((not finite) | (den == 0.0))
+            done = at_root | ((not fail) & (step <= 4e-16 * lam[q]))
             st = state[q]
+            now = lam[q]
             state[q] = st if st != 0 else (2 if fail else (1 if done else 0))
-            lam[q] = lam[q] + step if (st == 0 and not fail and not done) else lam[q]
+            lam[q] = now + step if ((st == 0) & (not fail) & (not done)) else now
             running += 1 if state[q] == 0 else 0
         if running == 0:
             break
     for q in range(cnt):
-        lam[q] = lam[q] if state[q] == 1 else -1.0
+        now = lam[q]
+        lam[q] = now if state[q] == 1 else -1.0
 
 
 @njit
@@ -228,19 +231,28 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
         for q in range(cnt):
             out[lanes[q]] = 0.0
         return
+    every = cnt > 0 and lanes[cnt - 1] == cnt - 1  # lanes 0..cnt-1: no gather
     for i in range(n_j):
         for j in range(i, n_j):
             for q in range(cnt):
                 g[i, j, q] = 0.0
             if j < m_rows:
                 for k in range(j, m_rows):
+                    if every:
+                        for q in range(cnt):
+                            g[i, j, q] += r[i, k, q] * r[j, k, q]
+                    else:
+                        for q in range(cnt):
+                            e = lanes[q]
+                            g[i, j, q] += r[i, k, e] * r[j, k, e]
+            for t in range(n_x):
+                if every:
+                    for q in range(cnt):
+                        g[i, j, q] += x[t, i, q] * x[t, j, q]
+                else:
                     for q in range(cnt):
                         e = lanes[q]
-                        g[i, j, q] += r[i, k, e] * r[j, k, e]
-            for t in range(n_x):
-                for q in range(cnt):
-                    e = lanes[q]
-                    g[i, j, q] += x[t, i, e] * x[t, j, e]
+                        g[i, j, q] += x[t, i, e] * x[t, j, e]
             for q in range(cnt):
                 g[j, i, q] = g[i, j, q]
     _tri_smallest_lanes(g, n_j, cnt, v, pw, sc, lam, state)
