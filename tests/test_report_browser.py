@@ -179,7 +179,8 @@ def test_the_second_input_and_the_map_change_the_pose_of_the_5r(reports, browser
     click(100.0, 100.0)
     state = page.evaluate("window.spherikinReport.state()")
     assert abs(state["values"]["A1"] - 100) <= 1 and abs(state["values"]["A2"] - 100) <= 1
-    assert page.text_content("#angle") == state["angle"] and page.input_value("#in-A1") != page.input_value("#in-A2")
+    assert page.text_content("#angle") == state["angle"]
+    assert [page.input_value("#in-A1"), page.input_value("#in-A2")] == [str(i) for i in state["index"]]
     result = _analyze_json(capsys, "5r", state["values"])
     assert page.text_content("#status") == _expected_status(result, single=False)
     marker = page.evaluate("() => { const gd = document.getElementById('map-view'), t = gd.data[gd.data.length - 1];"
@@ -277,7 +278,7 @@ def test_three_inputs_move_one_at_a_time_and_say_so(reports, browser):
 # ---------------------------------------------------------------------- what is drawn is the pose
 def test_the_drawn_joints_and_kennedy_circles_are_those_of_the_pose(reports, browser):
     from spherikin.analysis import analyze
-    from spherikin.plot.scene import build_scene
+    from spherikin.plot.scene import build_scene, joint_labels
     from spherikin.spec import load_mechanism
 
     mech = load_mechanism("shaper")
@@ -291,6 +292,9 @@ def test_the_drawn_joints_and_kennedy_circles_are_those_of_the_pose(reports, bro
         scene = build_scene(mech, result.mechanism.axes)
         joints = _trace(page, n_links + 1)
         assert np.allclose(joints, [j.point for j in scene.joints], atol=2e-4), turn
+        labels = page.evaluate(f"""() => document.getElementById('sphere-view')
+            .data[window.spherikinReport.traces[{n_links + 1}]].text.filter(t => t)""")
+        assert labels == [name for _, name in joint_labels(scene.joints)], turn
         circles = _trace(page, n_links + 4)
         chunks = np.split(circles, np.nonzero(np.isnan(circles[:, 0]))[0])
         chunks = [c[~np.isnan(c[:, 0])] for c in chunks if np.isfinite(c[:, 0]).sum() > 2]

@@ -133,9 +133,9 @@ ul.singular { padding-left: 1.2em; } ul.singular li { margin: 3px 0; }
 pre { background: #f7f7f7; padding: 0.6em; font-size: 0.85em; white-space: pre-wrap; }
 img { max-width: 100%; height: auto; }
 @media (min-width: 1100px) {
-  .views.two { grid-template-columns: minmax(0, 3fr) minmax(0, 2fr); }
+  .views.two { grid-template-columns: minmax(0, 1fr) minmax(0, 1fr); }
   .panels { grid-template-columns: minmax(0, 1fr) minmax(0, 1fr); }
-  .views .panels { grid-template-columns: minmax(0, 1fr); }
+  .views .panels { grid-template-columns: minmax(0, 1fr); align-content: start; }
   .views .panels h2 { margin-top: 0.4em; }
 }
 """

@@ -2,7 +2,8 @@
 draws the one shown.
 
 For each pose it joins the joints' points by great-circle arcs (slerp, the links of
-:mod:`spherikin.plot.scene`), draws the sliders' guides, the primary and secondary poles
+:mod:`spherikin.plot.scene`), labels the joints (those within 1.5 degrees share one label,
+as :func:`spherikin.plot.scene.joint_labels`), draws the sliders' guides, the primary and secondary poles
 at the end of their axis facing the first view and the Kennedy great circles through the
 poles of every triple of links (as :func:`spherikin.plot.scene.kennedy_circles`), and
 writes the status line, the pole table and the marks on the map and the sweep. The
@@ -174,6 +175,16 @@ SCRIPT = r"""
   }
   function points(ps) { return [ps.map(function (p) { return p[0]; }), ps.map(function (p) { return p[1]; }),
                                 ps.map(function (p) { return p[2]; })]; }
+  function jointLabels(pts) {  // as scene.joint_labels: joints within 1.5 degrees share one label
+    var first = [], text = S.joints.map(function () { return ""; }), near = Math.cos(1.5 * Math.PI / 180);
+    pts.forEach(function (p, k) {
+      for (var g = 0; g < first.length; g++) {
+        if (dot(pts[first[g]], p) > near) { text[first[g]] += ", " + S.joints[k].name; return; }
+      }
+      first.push(k); text[k] = S.joints[k].name;
+    });
+    return text;
+  }
   function toward(p) { return dot(p, view) >= 0 ? p : scale(p, -1); }
   function traces(f) {
     var out = [], ok = f.assembled;
@@ -189,7 +200,7 @@ SCRIPT = r"""
       var a = f.axes[j], p = f.points[j];
       return circle(a, Math.acos(Math.max(-1, Math.min(1, dot(a, p)))), 121);
     }) : []), text: [], hover: []});
-    out.push({xyz: points(ok ? f.points : []), text: ok ? S.joints.map(function (j) { return j.name; }) : [],
+    out.push({xyz: points(ok ? f.points : []), text: ok ? jointLabels(f.points) : [],
               hover: ok ? S.joints.map(function (j) { return "joint " + j.name + " (" + j.type + ")"; }) : []});
     [true, false].forEach(function (primary) {
       var ps = [], text = [], hover = [];
