@@ -1,9 +1,10 @@
 """`spherikin warm`: the library's compiled paths run once on small inputs, so that numba
 compiles each kernel the commands use, or loads it from its cache.
 
-Running the paths (an analysis, a trace, a sweep and a map big enough for the batched
-kernels) instead of listing the kernels keeps it complete as kernels are added: whatever
-a command would compile on its first run is compiled here.
+Running the paths (an analysis, a trace, sweeps and maps, each small, on one thread, and
+big enough for the batched kernels in parallel) instead of listing the kernels keeps it
+complete as kernels are added: whatever a command would compile on its first run is
+compiled here.
 """
 
 from __future__ import annotations
@@ -35,11 +36,13 @@ def warm_all() -> float:
             analyze(mech)
             first = mech.inputs[0]
             analyze_path(mech, trace_path(mech, {first: np.linspace(0.0, 0.1, 3)}))
-            sw.run(mech, sw.spec_from_ranges({first: (-10.0, 10.0, 20.0 / MIN_BATCH)}))
+            for n in (3, MIN_BATCH):  # on one thread, in parallel
+                sw.run(mech, sw.spec_from_ranges({first: (-10.0, 10.0, 20.0 / (n - 1))}))
             if len(mech.inputs) > 1:
                 second = mech.inputs[1]
-                step = 20.0 / (side - 1)
-                sw.run(mech, sw.spec_from_ranges({first: (-10.0, 10.0, step), second: (-10.0, 10.0, step)}))
+                for n in (3, side):
+                    step = 20.0 / (n - 1)
+                    sw.run(mech, sw.spec_from_ranges({first: (-10.0, 10.0, step), second: (-10.0, 10.0, step)}))
     return time.perf_counter() - start
 
 
