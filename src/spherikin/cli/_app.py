@@ -8,17 +8,17 @@ import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 import typer.core
 from rich.console import Console
 
-from ..analysis import check_tol
 from ..errors import InputError
-from ..model import Mechanism
-from ..spec import load_mechanism
 from ..version import version
+
+if TYPE_CHECKING:
+    from ..model import Mechanism
 
 
 def one_line_paragraphs(text: str) -> str:
@@ -214,7 +214,32 @@ def flag_message(exc: Exception) -> str:
 
 def load(mech: str) -> Mechanism:
     """Load a mechanism file or built-in; errors propagate as SpecError (exit 2)."""
+    from ..spec import load_mechanism
+
     return load_mechanism(mech)
+
+
+def check_tol(tol: float) -> float:
+    """:func:`spherikin.analysis.check_tol`, imported when a command runs."""
+    from ..analysis import check_tol as check
+
+    return check(tol)
+
+
+class Lazy:
+    """A module imported at its first attribute access, so that ``spherikin --help``
+    and the light commands do not import the numerical stack."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+        self._module: Any = None
+
+    def __getattr__(self, attr: str) -> Any:
+        if self._module is None:
+            import importlib
+
+            self._module = importlib.import_module(self._name)
+        return getattr(self._module, attr)
 
 
 def check_input_angle(item: str, degrees: float, option: str = "--input") -> None:

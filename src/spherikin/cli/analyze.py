@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..analysis import analyze
-from ..kinematics.grashof import GrashofClass
-from ..kinematics.singularity import type_summary
-from ..spec import builtin_names, builtin_text, load_mechanism
 from ._app import (
     INPUT_ABSOLUTE_HELP,
     MECH_HELP,
+    Lazy,
     app,
     check_tol,
     console,
@@ -24,6 +21,13 @@ from ._app import (
     with_absolute,
 )
 from ._output import print_table
+
+if TYPE_CHECKING:
+    from ..kinematics.grashof import GrashofClass
+
+_analysis = Lazy("spherikin.analysis")
+_spec = Lazy("spherikin.spec")
+_singularity = Lazy("spherikin.kinematics.singularity")
 
 
 def _fmt_vec(v: list[float] | None) -> str:
@@ -39,8 +43,8 @@ def list_command() -> None:
     table.add_column("links", justify="right")
     table.add_column("joints", justify="right")
     table.add_column("dof", justify="right")
-    for name in builtin_names():
-        m = load_mechanism(name)
+    for name in _spec.builtin_names():
+        m = _spec.load_mechanism(name)
         table.add_row(name, escape(m.name), str(len(m.links)), str(len(m.joints)), str(m.gruebler_dof))
     console.print(table)
 
@@ -48,7 +52,7 @@ def list_command() -> None:
 @app.command("show")
 def show_command(mech: Annotated[str, typer.Argument(help="Name of a built-in mechanism.")]) -> None:
     """Print the file of a built-in mechanism."""
-    typer.echo(builtin_text(mech), nl=False)
+    typer.echo(_spec.builtin_text(mech), nl=False)
 
 
 @app.command("analyze")
@@ -66,7 +70,7 @@ def analyze_command(
     mechanism = load(mech)
     values = parse_input_values(with_absolute(input, input_absolute), mechanism)
     check_tol(tol)
-    result = analyze(mechanism, values, tol=tol)
+    result = _analysis.analyze(mechanism, values, tol=tol)
     data = result.as_dict()
     if json_out:
         print_json(data)
@@ -154,7 +158,7 @@ def print_angles(data: dict, result) -> None:  # type: ignore[no-untyped-def]
 
 
 def _print_singularity(title: str, sing: dict) -> None:
-    console.print(f"{title}: {escape(type_summary(sing['type'], sing.get('paper_type')))}", highlight=False)
+    console.print(f"{title}: {escape(_singularity.type_summary(sing['type'], sing.get('paper_type')))}", highlight=False)
     table = Table()
     table.add_column("condition")
     table.add_column("measure", justify="right")

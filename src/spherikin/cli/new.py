@@ -15,12 +15,11 @@ from typing import Annotated, Any
 import typer
 import typer.core
 
-from .. import families
 from ..errors import InputError
-from ..kinematics.grashof import four_bar_grashof
-from ..spec import load_file, mechanism_from_dict
-from ._app import app, console
+from ._app import Lazy, app, console
 from .analyze import grashof_line
+
+families = Lazy("spherikin.families")
 
 
 class _Families(typer.core.TyperGroup):
@@ -91,6 +90,9 @@ def _call(family: Callable[..., dict[str, Any]], dims: list[float], **options: A
 
 
 def _write(family: str, data: dict[str, Any], out: Path, suffix: str) -> None:
+    from ..kinematics.grashof import four_bar_grashof
+    from ..spec import load_file, mechanism_from_dict
+
     mechanism_from_dict(data, source=f"{family} family")  # validate before writing
     text = families.dump_text(data, suffix)
     try:

@@ -9,7 +9,6 @@ from typing import Annotated, Any
 import typer
 
 from ..errors import InputError
-from ..position import solve_inputs
 from ._app import MECH_HELP, app, console, load, parse_input_values
 from ._output import is_stdout, refuse_standard_output, standard_output
 
@@ -79,6 +78,8 @@ def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: boo
     values = parse_input_values(input, mechanism)
     plot = _plot_package()
     plot.check_view(view)  # before solving the pose
+    from ..position import solve_inputs
+
     axes = solve_inputs(mechanism, values) if values else None
     degrees = {k: math.degrees(v) for k, v in values.items()}
     path = plot.write_figure(mechanism, out, view=view, axes=axes, kennedy=kennedy, inputs=degrees,

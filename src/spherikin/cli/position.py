@@ -11,25 +11,18 @@ import math
 import sys
 from contextlib import nullcontext
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ..analysis import PathAnalysis, analyze_path, analyze_pose
 from ..errors import InputError, SpherikinError
-from ..families import dump_text
-from ..kinematics.angles import PoseAngles, link_rotations
-from ..model import Mechanism
-from ..position import AssemblyModes, PathResult, find_assembly_modes, trace_path
-from ..position.modes import mode_mechanism
-from ..spec import load_file, mechanism_as_dict
 from ._app import (
     MECH_HELP,
     TRACE_POINT_HELP,
+    Lazy,
     app,
     check_tol,
     console,
@@ -43,6 +36,21 @@ from ._app import (
     with_absolute,
 )
 from ._output import is_stdout, print_table
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..analysis import PathAnalysis
+    from ..model import Mechanism
+    from ..position import AssemblyModes, PathResult
+else:
+    np = Lazy("numpy")
+_analysis = Lazy("spherikin.analysis")
+_families = Lazy("spherikin.families")
+_angles = Lazy("spherikin.kinematics.angles")
+_position = Lazy("spherikin.position")
+_modes = Lazy("spherikin.position.modes")
+_spec = Lazy("spherikin.spec")
 
 #: Paths with at least this many steps show a progress bar.
 PROGRESS_MIN_STEPS = 50
@@ -168,14 +176,14 @@ def trace_command(
     path = build_path(with_absolute(input, input_absolute), mechanism)
     points = parse_trace_points(trace_point, mechanism)
     for link, _ in points:
-        link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
+        _angles.link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
     check_tol(tol)
     n = len(next(iter(path.values())))
     with _progress(n) as progress:
         tracing = progress.add_task("tracing", total=n)
-        result = trace_path(mechanism, path, progress=lambda done, total: progress.update(tracing, completed=done))
+        result = _position.trace_path(mechanism, path, progress=lambda done, total: progress.update(tracing, completed=done))
         analysing = progress.add_task("analysing", total=n)
-        steps = analyze_path(mechanism, result, tol=tol,
+        steps = _analysis.analyze_path(mechanism, result, tol=tol,
                              progress=lambda done, total: progress.update(analysing, completed=done), points=points)
     if json_out:
         if out is not None:
@@ -237,7 +245,7 @@ def _step_angles(mech: Mechanism, steps: PathAnalysis, k: int) -> dict[str, Any]
     out: dict[str, Any] = {}
     a = steps.angles
     if a is not None:
-        one = PoseAngles(a.joints, a.absolute[k], a.offset[k], None if a.output_angle is None else a.output_angle[k],
+        one = _angles.PoseAngles(a.joints, a.absolute[k], a.offset[k], None if a.output_angle is None else a.output_angle[k],
                          {name: v[k] for name, v in a.transmission.items()}).as_dict()
         out["angles"] = one["angles"]
         if len(mech.inputs) == 1 and mech.output.point is None:
@@ -364,7 +372,7 @@ def modes_command(
     check_tol(tol)
     if write is not None:
         _check_write_target(*write, force)
-    result = find_assembly_modes(mechanism, values)
+    result = _position.find_assembly_modes(mechanism, values)
     degrees = {name: math.degrees(v) for name, v in result.values.items()}
     error = result.unreachable(mechanism.name)
     if error is not None:
@@ -424,7 +432,7 @@ def _mode_types(mech: Mechanism, result: AssemblyModes, tol: float) -> tuple[lis
     errors: list[str | None] = []
     for k in range(len(result)):
         try:
-            kinds.append(analyze_pose(mech, result.axes[k], tol=tol).singularity.type)
+            kinds.append(_analysis.analyze_pose(mech, result.axes[k], tol=tol).singularity.type)
             errors.append(None)
         except SpherikinError as exc:
             kinds.append(None)
@@ -460,16 +468,16 @@ def _write_mode(mech: Mechanism, result: AssemblyModes, n: int, out: Path, kinds
     count = len(result)
     if not 1 <= n <= count:
         raise InputError(f"--write {n}: expected a mode from 1 to {count} (there are {count} at these inputs)")
-    data = mechanism_as_dict(mode_mechanism(mech, result, n - 1))
+    data = _spec.mechanism_as_dict(_modes.mode_mechanism(mech, result, n - 1))
     where = ", ".join(f"{k} = {math.degrees(v):.9g} deg" for k, v in result.values.items())
     note = (f"This file's pose is assembly mode {n} of {count} ({result.method}) of {mech.name or 'the mechanism'} "
             f"with {where} from the pose of the file it was found from.")
     data["description"] = f"{mech.description.rstrip()}\n\n{note}" if mech.description else note
-    text = dump_text(data, out.suffix)
+    text = _families.dump_text(data, out.suffix)
     try:
         out.write_text(text, encoding="utf-8")
     except OSError as exc:
         raise InputError(f"--write {n} {str(out)!r}: cannot write: {exc.strerror or exc}") from None
-    written = load_file(out)
+    written = _spec.load_file(out)
     if np.max(np.abs(written.axes - result.axes[n - 1])) > 1e-12:  # pragma: no cover (repr round-trips)
         raise InputError(f"--write {n} {str(out)!r}: the file written does not read back as mode {n}")

@@ -6,21 +6,18 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from .. import designs as dz
-from .. import sweeps as sw
 from ..errors import InputError
-from ..kinematics.angles import link_rotations
-from ..model import Mechanism
 from ._app import (
     MECH_HELP,
     TRACE_POINT_HELP,
+    Lazy,
     app,
     check_tol,
     console,
@@ -33,6 +30,13 @@ from ._app import (
     with_absolute,
 )
 from ._output import print_table
+
+if TYPE_CHECKING:
+    from ..model import Mechanism
+
+dz = Lazy("spherikin.designs")
+sw = Lazy("spherikin.sweeps")
+_angles = Lazy("spherikin.kinematics.angles")
 
 #: Each stage's bar: its description and what it counts.
 _STAGES = {"poses": ("poses and analysis", "samples"), "locate": ("locating singular poses", "intervals"),
@@ -140,14 +144,14 @@ def _print_summary(summary: dict[str, Any], title: str, names: list[str], locate
 
 
 def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str] | None, out: Path, resume: bool,
-                  tol: float, branch: int | None, chunk: int, curves: bool, json_out: bool, progress: bool,
+                  tol: float, branch: int | None, chunk: int | None, curves: bool, json_out: bool, progress: bool,
                   absolute: list[str] | None = None, trace_point: list[str] | None = None,
                   scheduler: str | None = None) -> None:
     mechanism = load(mech)
     ranges = _ranges(with_absolute(input, absolute), mechanism)
     points = parse_trace_points(trace_point, mechanism)
     for link, _ in points:
-        link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
+        _angles.link_rotations(mechanism, mechanism.axes, link)  # refuse a link the pose does not fix, before the work
     want = 1 if kind == "sweep" else 2
     if len(ranges) != want:
         raise InputError(f"{kind}: expected {'one' if want == 1 else 'two'} --input NAME=START:STOP:STEP, "

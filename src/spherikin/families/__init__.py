@@ -30,11 +30,32 @@ Examples
 
 from __future__ import annotations
 
-from ._common import ARC_MARGIN
-from .parallel import AGILE_EYE_CONE, agile_eye, three_rrp, three_rrr
-from .single import five_r, four_bar, slider_crank
-from .six import shaper, stephenson, watt
-from .text import dump_text
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ._common import ARC_MARGIN
+    from .parallel import AGILE_EYE_CONE, agile_eye, three_rrp, three_rrr
+    from .single import five_r, four_bar, slider_crank
+    from .six import shaper, stephenson, watt
+    from .text import dump_text
+
+#: Where each name lives; the modules are imported at the first use of one of their
+#: names, so that ``spherikin new --help`` lists the families without the numerics.
+_WHERE = {
+    "ARC_MARGIN": "_common", "AGILE_EYE_CONE": "parallel", "agile_eye": "parallel", "three_rrp": "parallel",
+    "three_rrr": "parallel", "five_r": "single", "four_bar": "single", "slider_crank": "single",
+    "shaper": "six", "stephenson": "six", "watt": "six", "dump_text": "text",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "AGILE_EYE_CONE",

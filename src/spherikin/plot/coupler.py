@@ -81,7 +81,7 @@ def _plane_curve(ax: Any, pts: np.ndarray, **kw: Any) -> None:
             seg = yz[piece][s]
             ax.plot(seg[:, 0], seg[:, 1], **kw, label=label)
             label = None
-        start = k
+        start = int(k)
 
 
 def _joint_label(ax: Any, xy: np.ndarray, centre: np.ndarray, text: str) -> None:

@@ -28,7 +28,6 @@ from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ..model import Mechanism
 from .chain import Chain, as_dict, closure_of_axes
@@ -337,6 +336,8 @@ def _brent(fun: Callable[[float], float], a: float, b: float) -> float:
         return a
     if fb == 0.0 or fa * fb > 0:
         return b
+    from scipy.optimize import brentq  # imported here: scipy.optimize costs ~0.3 s to import
+
     return float(brentq(fun, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
