@@ -127,12 +127,12 @@ button:hover { background: #e9eef5; }
 #sweep-view { height: 480px; }
 .panels { display: grid; grid-template-columns: minmax(0, 1fr); gap: 0 24px; }
 .table-wrap { overflow-x: auto; max-width: 100%; }
-table { border-collapse: collapse; font-size: 0.9em; } td, th { border-bottom: 1px solid #ddd; padding: 3px 8px; }
+table { border-collapse: collapse; font-size: 0.86em; } td, th { border-bottom: 1px solid #ddd; padding: 3px 6px; }
 th { text-align: left; background: #f4f4f4; } td { font-variant-numeric: tabular-nums; white-space: nowrap; }
 ul.singular { padding-left: 1.2em; } ul.singular li { margin: 3px 0; }
 pre { background: #f7f7f7; padding: 0.6em; font-size: 0.85em; white-space: pre-wrap; }
 img { max-width: 100%; height: auto; }
-@media (min-width: 1100px) {
+@media (min-width: 1200px) {
   .views.two { grid-template-columns: minmax(0, 1fr) minmax(0, 1fr); }
   .panels { grid-template-columns: minmax(0, 1fr) minmax(0, 1fr); }
   .views .panels { grid-template-columns: minmax(0, 1fr); align-content: start; }
