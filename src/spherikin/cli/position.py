@@ -361,7 +361,8 @@ def modes_command(
         "mechanism file FILE (.yaml, .yml or .json) whose pose is that mode.")] = None,
     force: Annotated[bool, typer.Option("--force", help="With --write: overwrite FILE if it exists.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help=(
-        "Print one JSON object instead of tables: name, inputs_deg, method, count, branch, branch_note and "
+        "Print one JSON object instead of tables: name, inputs_deg, inputs_absolute_deg, method, count, branch, "
+        "branch_note and "
         "modes (per mode: mode (1-based), index (0-based), branch, residual, type (singularity type), "
         "error, pose)."))] = False,
 ) -> None:
@@ -381,10 +382,13 @@ def modes_command(
     if write is not None:
         _write_mode(mechanism, result, *write, kinds)
     names = [j.name for j in mechanism.joints]
+    absolute = {name: math.degrees(float(_angles.wrap(math.radians(v) + _angles.absolute_at_file(mechanism, name))))
+                for name, v in degrees.items()}
     if json_out:
         print_json({
             "name": mechanism.name,
             "inputs_deg": degrees,
+            "inputs_absolute_deg": absolute,
             "method": result.method,
             "count": len(result),
             "branch": result.branch,
@@ -397,7 +401,8 @@ def modes_command(
             ],
         })
         return
-    where = ", ".join(f"{k} = {v:.9g} deg" for k, v in degrees.items())
+    where = ", ".join(f"{k} = {v:.9g} deg" + ("" if not math.isfinite(absolute[k]) else f" (absolute {absolute[k]:.9g})")
+                      for k, v in degrees.items())
     console.print(f"[bold]{escape(mechanism.name or 'mechanism')}[/bold] at {escape(where)}: {len(result)} assembly mode(s) "
                   f"({result.method})")
     summary = Table(title="assembly modes (N of --write N FILE)")
