@@ -34,6 +34,7 @@ _WHERE = {
     "sweep": "api",
     "map": "api",
     "design": "api",
+    "ik": "api",
     "open_dataset": "api",
     "SpherikinError": "errors",
     "SpecError": "errors",
@@ -43,7 +44,7 @@ _WHERE = {
 
 __all__ = [
     "AssemblyError", "InputError", "Mechanism", "PathAnalysis", "PoseAnalysis", "PoseSolution", "SpecError",
-    "SpherikinError", "__version__", "analyze", "builtin_names", "design", "load_mechanism", "map",
+    "SpherikinError", "__version__", "analyze", "builtin_names", "design", "ik", "load_mechanism", "map",
     "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "solve_pose", "sweep", "trace",
 ]
 
@@ -68,7 +69,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eagerly
     from .analysis import PathAnalysis, PoseAnalysis, analyze
-    from .api import design, map, modes, open_dataset, sweep, trace
+    from .api import design, ik, map, modes, open_dataset, sweep, trace
     from .errors import AssemblyError, InputError, SpecError, SpherikinError
     from .model import Mechanism
     from .position import PoseSolution, solve_pose

@@ -207,6 +207,54 @@ def design(mech: Mechanism, parameters: Mapping[str, Sequence[float]],
     return run_design(mech, spec, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
 
 
+def ik(mech: Mechanism, rotation: Any = None, *, tt: Sequence[float] | None = None,
+       rotvec: Sequence[float] | None = None, direction: Sequence[float] | None = None, degrees: bool = False,
+       axis: Sequence[float] | None = None, method: str = "auto", tol: float = TOL) -> Any:
+    """Inverse kinematics: every working mode that puts the output at an orientation.
+
+    Parameters
+    ----------
+    mech : Mechanism
+    rotation : array_like (3, 3) or scipy.spatial.transform.Rotation, optional
+        The output link's rotation from the file's pose, frame coordinates.
+    tt : (phi, theta, sigma), optional
+        Or its tilt-and-torsion angles (docs/workspace.md).
+    rotvec : (x, y, z), optional
+        Or its rotation vector.
+    direction : (azimuth, elevation), optional
+        A point output's direction instead.
+    degrees : bool
+        `tt`, `rotvec` and `direction` in degrees (default radians).
+    axis : (x, y, z), optional
+        The tilt axis (or a point's pole); default as docs/workspace.md says.
+    method : {"auto", "numeric"}
+    tol : float
+
+    Returns
+    -------
+    spherikin.workspace.IKResult
+        ``working_modes``: per mode its ``branch``, ``inputs`` (offsets, radians), ``type``
+        and ``condition_number``; ``as_dict()`` is ``spherikin ik --json``.
+
+    Raises
+    ------
+    spherikin.workspace.UnreachableOrientationError
+        Where a leg cannot close (an AssemblyError).
+
+    Examples
+    --------
+    >>> import spherikin
+    >>> from spherikin import families
+    >>> eye = spherikin.mechanism_from_dict(families.agile_eye())
+    >>> len(spherikin.ik(eye, tt=(30, 40, 10), degrees=True).working_modes)
+    8
+    """
+    from .workspace import inverse_kinematics
+
+    return inverse_kinematics(mech, rotation, tt=tt, rotvec=rotvec, direction=direction, degrees=degrees,
+                              axis=axis, method=method, tol=tol)
+
+
 def open_dataset(path: str | os.PathLike[str]) -> Any:
     """Open a sweep, map or design file lazily (xarray with dask chunks).
 
@@ -219,4 +267,4 @@ def open_dataset(path: str | os.PathLike[str]) -> Any:
     return _open(path, lazy=True)
 
 
-__all__ = ["design", "map", "modes", "open_dataset", "sweep", "trace"]
+__all__ = ["design", "ik", "map", "modes", "open_dataset", "sweep", "trace"]

@@ -1,0 +1,378 @@
+"""The legs of a mechanism: the chains from the frame to the output, and each one's poses.
+
+Removing the frame and the output link (a point output: the frame and the point's joint)
+from the graph of links leaves connected groups of links, the **legs**. The output fixes
+the axes of the joints between a leg and the output link (R u0), or the point's axis p;
+the frame fixes those of the joints on the frame. What is left of a leg is solved alone:
+
+* a **dyad**: two links, l1 on the frame by its base joint a, l2 carrying the tip joint t
+  (on the output link, or the point), joined by the middle joint m, and no other joint.
+  m lies at the arc (a, m) of the file's pose from a and at the arc (m, t) from t: the
+  intersection of two circles (:func:`spherikin.geometry.circle_intersection`), none,
+  one or two points; the leg's **branch** is the sign of det[a, t, m] (+1 or -1);
+* a **rigid** leg: one link joining the base joint a and the tip t; it closes where the
+  arc (a, t) keeps its file value;
+* otherwise the leg is solved **numerically**: its tree joint angles (a spanning tree from
+  the frame and the output link) by Levenberg-Marquardt from many starts
+  (:func:`scipy.optimize.least_squares`), its solutions numbered 1, 2, ... in the order of
+  their angles.
+
+Nothing here depends on a mechanism's name: the legs are read from its links and joints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from ..geometry import arc_length, circle_intersection, rotation_matrix
+from ..model import Mechanism
+
+FloatArray = NDArray[np.float64]
+
+#: Discriminants down to -TOUCH count as touching circles (a folded or stretched dyad).
+TOUCH = 1e-12
+#: A numeric leg's solution is kept where its residual is below this.
+RESIDUAL_TOL = 1e-11
+#: Numeric solutions whose axes differ by less than this are one.
+SAME_TOL = 1e-7
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One leg: the links between the frame and the output, and how it is solved.
+
+    Attributes
+    ----------
+    number : int
+        1, 2, ... in the order of the mechanism's links.
+    links : tuple of str
+    joints : tuple of int
+        Every joint with a link in the leg (its base and tip joints included).
+    kind : {"dyad", "rigid", "numeric"}
+    base, middle, tip : int
+        Dyad: joint indices of a, m, t; rigid: a and t (middle -1); numeric: -1.
+    cos_base, cos_tip : float
+        Dyad: cosines of the arcs (a, m) and (m, t) at the file's pose; rigid: cos_base is
+        that of the arc (a, t).
+    file_branch : int
+        Dyad: the sign of det[a, t, m] at the file's pose (0: on the fold); else 0.
+    signs : dict of int to float
+        Dyad: per joint a, m, t, +1 where the walk frame -> l1 -> l2 -> output crosses it
+        from ``links[0]`` to ``links[1]``, else -1 (the sign of its rate in the output's
+        angular velocity).
+    inputs : tuple of str
+        The mechanism's inputs among the leg's joints.
+    """
+
+    number: int
+    links: tuple[str, ...]
+    joints: tuple[int, ...]
+    kind: str
+    base: int = -1
+    middle: int = -1
+    tip: int = -1
+    cos_base: float = math.nan
+    cos_tip: float = math.nan
+    file_branch: int = 0
+    signs: dict[int, float] = field(default_factory=dict, compare=False, hash=False)
+    inputs: tuple[str, ...] = ()
+
+    def describe(self, mech: Mechanism) -> str:
+        """``leg 2 (proximal_2, distal_2; joints A2, B2, C2)``."""
+        names = ", ".join(mech.joints[j].name for j in self.joints)
+        return f"leg {self.number} ({', '.join(self.links)}; joints {names})"
+
+    @property
+    def labels(self) -> tuple[int, ...]:
+        """The branch labels a dyad can take, +1 first; () for a numeric leg (found per
+        orientation); (0,) for a rigid one."""
+        return (1, -1) if self.kind == "dyad" else ((0,) if self.kind == "rigid" else ())
+
+
+@dataclass(frozen=True)
+class LegPlan:
+    """The legs of a mechanism and the joints the output fixes.
+
+    Attributes
+    ----------
+    kind : {"orientation", "point"}
+    legs : tuple of Leg
+    tips : tuple of int
+        Joints whose axes the output fixes: those on the output link (R u0), or the point.
+    direct : tuple of int
+        Joints between the frame and the output link (the output must keep their axes).
+    """
+
+    kind: str
+    legs: tuple[Leg, ...]
+    tips: tuple[int, ...]
+    direct: tuple[int, ...]
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether every leg is a dyad or rigid (the batched closed forms apply)."""
+        return all(leg.kind != "numeric" for leg in self.legs)
+
+
+def _path_sign(mech: Mechanism, joint: int, near: str) -> float:
+    """+1 where `joint` is crossed from links[0] = `near` to links[1]."""
+    return 1.0 if mech.joints[joint].links[0] == near else -1.0
+
+
+@lru_cache(maxsize=128)
+def leg_plan(mech: Mechanism) -> LegPlan:
+    """The legs of `mech` (cached: a Mechanism is a value).
+
+    Raises
+    ------
+    InputError
+        ``argument`` "mech": the output's reference is not the frame, or some links are
+        not on a chain from the frame to the output (the output does not fix them).
+    """
+    frame, out = mech.frame, mech.output
+    if out.reference != frame:
+        raise InputError(f"the output's reference must be the frame {frame!r} for the inverse kinematics and the "
+                         f"workspace, got {out.reference!r}", "mech")
+    point = None if out.point is None else mech.joint_index[out.point]
+    kind = "orientation" if point is None else "point"
+    removed = {frame} if point is not None else {frame, out.link}
+    rest = [name for name in mech.links if name not in removed]
+    parent = {name: name for name in rest}
+
+    def find(x: str) -> str:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for j, jt in enumerate(mech.joints):
+        a, b = jt.links
+        if j != point and a in parent and b in parent:
+            parent[find(a)] = find(b)
+    groups: dict[str, list[str]] = {}
+    for name in rest:
+        groups.setdefault(find(name), []).append(name)
+    tips = tuple(j for j, jt in enumerate(mech.joints) if (point is None and out.link in jt.links
+                                                           and frame not in jt.links) or j == point)
+    direct = tuple(j for j, jt in enumerate(mech.joints) if point is None and set(jt.links) == {frame, out.link})
+    legs = []
+    for number, links in enumerate(groups.values(), start=1):
+        legs.append(_leg(mech, number, tuple(links), point))
+    return LegPlan(kind, tuple(legs), tips, direct)
+
+
+def _leg(mech: Mechanism, number: int, links: tuple[str, ...], point: int | None) -> Leg:
+    frame, output = mech.frame, mech.output.link
+    members = set(links)
+    joints = tuple(j for j, jt in enumerate(mech.joints) if members & set(jt.links))
+    on_frame = [j for j in joints if frame in mech.joints[j].links]
+    if point is None:
+        at_tip = [j for j in joints if output in mech.joints[j].links]
+    else:
+        at_tip = [j for j in joints if j == point]
+    if not on_frame or not at_tip:
+        what = "the frame" if not on_frame else "the output"
+        raise InputError(f"the links {', '.join(links)} are not on a chain from the frame to the output (they do "
+                         f"not reach {what}): the output does not fix their pose", "mech")
+    inputs = tuple(n for n in mech.inputs if mech.joint_index[n] in joints)
+    axes = mech.axes
+    if len(links) == 1 and len(joints) == 2 and len(on_frame) == 1 and len(at_tip) == 1:
+        a, t = on_frame[0], at_tip[0]
+        return Leg(number, links, joints, "rigid", base=a, tip=t, cos_base=float(axes[a] @ axes[t]), inputs=inputs)
+    if len(links) == 2 and len(joints) == 3 and len(on_frame) == 1 and len(at_tip) == 1:
+        a, t = on_frame[0], at_tip[0]
+        l1 = next(name for name in mech.joints[a].links if name != frame)
+        l2 = next(name for name in links if name != l1)
+        middles = [j for j in joints if set(mech.joints[j].links) == {l1, l2}]
+        if len(middles) == 1 and l2 in mech.joints[t].links and l1 not in mech.joints[t].links:
+            m = middles[0]
+            side = float(np.linalg.det(np.stack([axes[a], axes[t], axes[m]])))
+            signs = {a: _path_sign(mech, a, frame), m: _path_sign(mech, m, l1)}
+            signs[t] = _path_sign(mech, t, l2)
+            return Leg(number, links, joints, "dyad", base=a, middle=m, tip=t, cos_base=float(axes[a] @ axes[m]),
+                       cos_tip=float(axes[m] @ axes[t]), file_branch=int(np.sign(side)), signs=signs, inputs=inputs)
+    return Leg(number, links, joints, "numeric", inputs=inputs)
+
+
+# ---------------------------------------------------------------------- closed forms
+def tip_axes(mech: Mechanism, plan: LegPlan, rotation: FloatArray | None, point: FloatArray | None) -> FloatArray:
+    """Axes (..., J, 3) with the frame's joints at their file axes and the tips where the
+    output puts them (R u0, or p); the other joints NaN."""
+    axes0 = mech.axes
+    batch = (rotation.shape[:-2] if rotation is not None else point.shape[:-1])  # type: ignore[union-attr]
+    out = np.full((*batch, len(mech.joints), 3), np.nan)
+    for j, jt in enumerate(mech.joints):
+        if mech.frame in jt.links:
+            out[..., j, :] = axes0[j]
+    for j in plan.tips:
+        if rotation is not None:
+            out[..., j, :] = rotation @ axes0[j]
+        else:
+            out[..., j, :] = point
+    return out
+
+
+def dyad_solutions(leg: Leg, axes: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Both middle axes of a dyad leg, batched.
+
+    Parameters
+    ----------
+    axes : ndarray, shape (..., J, 3)
+        With the leg's base and tip set (:func:`tip_axes`).
+
+    Returns
+    -------
+    plus, minus : ndarray, shape (..., 3)
+        m on the side +1 and -1 of a x t (NaN where the leg does not close).
+    discriminant : ndarray, shape (...)
+        Of the circle intersection: > 0 two points, 0 the fold, < 0 none.
+    """
+    a, t = axes[..., leg.base, :], axes[..., leg.tip, :]
+    plus, disc = circle_intersection(a, t, leg.cos_base, leg.cos_tip, 1.0, atol=TOUCH)
+    minus, _ = circle_intersection(a, t, leg.cos_base, leg.cos_tip, -1.0, atol=TOUCH)
+    return plus, minus, disc
+
+
+def rigid_residual(leg: Leg, axes: FloatArray) -> FloatArray:
+    """Of a rigid leg: a . t minus its file value (0 where it closes)."""
+    return np.asarray(np.sum(axes[..., leg.base, :] * axes[..., leg.tip, :], axis=-1) - leg.cos_base)
+
+
+def closure_reason(mech: Mechanism, leg: Leg, axes: FloatArray) -> str:
+    """Why a dyad or rigid leg does not close at one target (axes (J, 3) from :func:`tip_axes`)."""
+    a, t = axes[leg.base], axes[leg.tip]
+    span = math.degrees(float(arc_length(a, t)))
+    na, nt = mech.joints[leg.base].name, mech.joints[leg.tip].name
+    if leg.kind == "rigid":
+        keep = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_base))))
+        return f"{nt} would be {span:.6g} degrees from {na}, but the link {leg.links[0]} keeps them {keep:.6g} apart"
+    nm = mech.joints[leg.middle].name
+    p = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_base))))
+    d = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_tip))))
+    lo, hi = abs(p - d), min(p + d, 360.0 - p - d)
+    return (f"{nt} would be {span:.6g} degrees from {na}, but the arcs {na}-{nm} ({p:.6g}) and {nm}-{nt} "
+            f"({d:.6g}) span only {lo:.6g} to {hi:.6g} degrees")
+
+
+# ---------------------------------------------------------------------- numeric legs
+@dataclass(frozen=True)
+class _Tree:
+    """A numeric leg's unknowns: tree joints (joint, parent link, child link, sign), parents
+    first, and its closure constraints (chord joints)."""
+
+    order: tuple[tuple[int, str, str, float], ...]
+    chords: tuple[int, ...]
+
+
+def _tree(mech: Mechanism, leg: Leg, kind: str) -> _Tree:
+    known = {mech.frame} | ({mech.output.link} if kind == "orientation" else set())
+    reached = set(known)
+    order: list[tuple[int, str, str, float]] = []
+    used: set[int] = set()
+    grew = True
+    while grew:
+        grew = False
+        for j in leg.joints:
+            if j in used:
+                continue
+            l0, l1 = mech.joints[j].links
+            if l0 in reached and l1 not in reached and l1 in leg.links:
+                order.append((j, l0, l1, 1.0))
+            elif l1 in reached and l0 not in reached and l0 in leg.links:
+                order.append((j, l1, l0, -1.0))
+            else:
+                continue
+            used.add(j)
+            reached.add(order[-1][2])
+            grew = True
+    return _Tree(tuple(order), tuple(j for j in leg.joints if j not in used))
+
+
+def numeric_solutions(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None,
+                      point: FloatArray | None, seed: int = 0) -> list[FloatArray]:
+    """Every pose of a numeric leg for one output: multi-start Levenberg-Marquardt.
+
+    Returns
+    -------
+    list of ndarray, shape (J, 3)
+        The axes of the leg's joints (the others NaN), ordered by their tree angles.
+
+    Raises
+    ------
+    InputError
+        ``argument`` "mech", where the output does not fix the leg (its solutions form a
+        continuum).
+    """
+    from scipy.optimize import least_squares
+
+    tree = _tree(mech, leg, plan.kind)
+    axes0 = mech.axes
+    n = len(tree.order)
+    fixed = {mech.frame: np.eye(3)}
+    if rotation is not None:
+        fixed[mech.output.link] = rotation
+
+    def rotations(q: FloatArray) -> dict[str, FloatArray]:
+        rot = dict(fixed)
+        for k, (j, par, child, sign) in enumerate(tree.order):
+            rot[child] = rotation_matrix(rot[par] @ axes0[j], sign * q[k]) @ rot[par]
+        return rot
+
+    def residual(q: FloatArray) -> FloatArray:
+        rot = rotations(q)
+        res = []
+        for j in tree.chords:
+            u0 = axes0[j]
+            carried = [rot[name] @ u0 for name in mech.joints[j].links if name in rot]
+            if point is not None and j in plan.tips:
+                carried.append(point)
+            for other in carried[1:]:
+                res.append(carried[0] - other)
+        return np.concatenate(res) if res else np.zeros(0)
+
+    if n == 0:
+        r = residual(np.zeros(0))
+        return [_leg_axes(mech, leg, rotations(np.zeros(0)), point, plan)] if np.linalg.norm(r) <= 1e-9 else []
+    rng = np.random.default_rng(seed)
+    found: list[tuple[FloatArray, FloatArray]] = []
+    free: list[int] = []
+    quiet = 0
+    for _round in range(40):
+        starts = [np.zeros(n)] if _round == 0 else []
+        starts += list(rng.uniform(-math.pi, math.pi, size=(16, n)))
+        new = 0
+        for q0 in starts:
+            sol = least_squares(residual, q0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400 * n)
+            if not np.linalg.norm(sol.fun) <= RESIDUAL_TOL:
+                continue
+            ax = _leg_axes(mech, leg, rotations(sol.x), point, plan)
+            if all(np.nanmax(np.abs(ax - other)) > SAME_TOL for other, _ in found):
+                found.append((ax, np.mod(sol.x + math.pi, 2 * math.pi) - math.pi))
+                free.append(n - int(np.linalg.matrix_rank(sol.jac, tol=1e-6)))
+                new += 1
+        quiet = quiet + 1 if new == 0 else 0
+        if quiet >= 3 or len(found) > 64:
+            break
+    if found and min(free) > 0:
+        raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free)} degree(s) of "
+                         "freedom", "mech")
+    found.sort(key=lambda item: tuple(np.round(item[1], 9)))
+    return [ax for ax, _ in found]
+
+
+def _leg_axes(mech: Mechanism, leg: Leg, rot: dict[str, FloatArray], point: FloatArray | None,
+              plan: LegPlan) -> FloatArray:
+    out = np.full((len(mech.joints), 3), np.nan)
+    for j in leg.joints:
+        if point is not None and j in plan.tips:
+            out[j] = point
+            continue
+        name = next(n for n in mech.joints[j].links if n in rot)
+        out[j] = rot[name] @ mech.axes[j]
+    return out
