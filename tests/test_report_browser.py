@@ -303,3 +303,29 @@ def test_the_drawn_joints_and_kennedy_circles_are_those_of_the_pose(reports, bro
         for k in scene.kennedy:
             assert min(np.linalg.norm(np.cross(k.normal, d)) for d in drawn) < 1e-3, turn
     _close(page)
+
+
+def test_an_undefined_ratio_reads_ratio_dash(browser, tmp_path):
+    """A double-rocker's input dead centre (type II, located at the fold): no ratio there."""
+    import re
+
+    from spherikin import families
+    from spherikin.plot.report import write_report
+    from spherikin.spec import mechanism_from_dict
+
+    mech = mechanism_from_dict(families.four_bar(*(math.radians(d) for d in (60, 50, 30, 45, 60))))
+    path = write_report(mech, tmp_path / "rocker.html", step=math.radians(2), plotly="inline")
+    page = _open(browser, path)
+    seen = 0
+    for k in range(page.locator("button.goto").count()):
+        button = page.locator("button.goto").nth(k)
+        button.click()
+        _drawn(page)
+        state = page.evaluate("window.spherikinReport.state()")
+        if state["type"] == "II":
+            assert re.fullmatch(r"type II( \([0-9ab, ]+\))? · ratio —", page.text_content("#status"))
+            seen += 1
+        elif state["type"] == "I":
+            assert page.text_content("#status").endswith("· ratio 0.000")
+    assert seen >= 1
+    _close(page)
