@@ -127,11 +127,12 @@ def test_compiled_scalar_helpers_equal_their_numpy_twins() -> None:
 # ---------------------------------------------------------------------- compiled = reference
 #: Agreement of the compiled kernel with the reference, "to rounding": the measures are
 #: sines and singular values of matrices of unit vectors (of order 1), which LAPACK
-#: itself gives to an absolute accuracy of a few eps; the ratio is a quotient that grows
-#: without bound near type II, so it is compared relatively. Type codes and the
-#: assembled flags must be equal.
+#: itself gives to an absolute accuracy of a few eps: |d| <= 1e-13 + 1e-12 |m|. The ratio
+#: a / b grows without bound near type II, where b, a product of sines of arcs, is
+#: small and known to a few eps absolute: its rounding is about 10 eps r^2 there, so
+#: |d| <= 1e-13 + 1e-11 |r| + 1e-14 r^2. Type codes and the assembled flags are equal.
 MEASURE_ATOL, MEASURE_RTOL = 1e-13, 1e-12
-RATIO_ATOL, RATIO_RTOL = 1e-13, 1e-11
+RATIO_ATOL, RATIO_RTOL, RATIO_QUAD = 1e-13, 1e-11, 1e-14
 
 COMPILED = [n for n in builtin_names() if compiled_backend.available(load_mechanism(n))]
 
@@ -147,10 +148,15 @@ def _assert_equal_to_reference(mech: Mechanism, axes: np.ndarray, label: str) ->
         if want.dtype.kind in "bi":
             np.testing.assert_array_equal(got, want, err_msg=f"{label}: {key}")
             continue
-        ratio = key.startswith("ratio")
-        np.testing.assert_allclose(got, want, rtol=RATIO_RTOL if ratio else MEASURE_RTOL,
-                                   atol=RATIO_ATOL if ratio else MEASURE_ATOL, equal_nan=True,
-                                   err_msg=f"{label}: {key}")
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(want), err_msg=f"{label}: {key} (NaN)")
+        both = ~np.isnan(want)
+        g, r = got[both], want[both]
+        if key.startswith("ratio"):
+            allowed = RATIO_ATOL + RATIO_RTOL * np.abs(r) + RATIO_QUAD * r**2
+        else:
+            allowed = MEASURE_ATOL + MEASURE_RTOL * np.abs(r)
+        excess = np.abs(g - r) / allowed
+        assert not excess.size or excess.max() <= 1.0, (label, key, float(excess.max()))
     return fast
 
 

@@ -452,10 +452,12 @@ def _analysis_kernel(axes: Any, dummy: Any, classes: Any, n_nodes: Any, prim: An
                      inputs: Any, o_link: int, k_link: int, pairs2: Any, triples: Any, tol: float,
                      paper_applies: bool, vals: Any, codes: Any, w_out: Any, cert: Any,
                      assembled: Any) -> None:  # pragma: no cover
-    """All poses, in contiguous runs of blocks over the threads (see _analyze_block)."""
+    """All poses, in contiguous runs of blocks over the threads (see _analyze_block); a
+    thread takes the next run when it is done with one, so that a thread slowed down by
+    other work on the machine does not hold up the others."""
     n = axes.shape[0]
     n_blocks = (n + BLOCK - 1) // BLOCK
-    n_runs = min(n_blocks, 64)
+    n_runs = min(n_blocks, 256)
     for run in prange(n_runs):
         start = (run * n_blocks) // n_runs * BLOCK
         stop = min(((run + 1) * n_blocks) // n_runs * BLOCK, n)
@@ -505,7 +507,15 @@ def run_kernel(mech: Mechanism, axes: FloatArray, tol: float, want_w: bool = Tru
         if n < SERIAL_BELOW:
             _analyze_block(0, n, *args)
         else:
-            _analysis_kernel(*args)
+            import numba
+
+            # the runs are handed to the threads one at a time (see _analysis_kernel)
+            previous = numba.get_parallel_chunksize()
+            numba.set_parallel_chunksize(1)
+            try:
+                _analysis_kernel(*args)
+            finally:
+                numba.set_parallel_chunksize(previous)
     return vals, codes, w, cert, assembled
 
 

@@ -7,8 +7,9 @@ compiler turns into vector instructions (four or eight poses per instruction). D
 that differ between poses are selects, not branches; no step allocates.
 
 The arithmetic of each pose is that of the per-pose formulas of
-:mod:`spherikin.backends.jit` and of the reference (:mod:`spherikin.backends.reference`):
-the same operations in the same order, so the values are those of a pose-by-pose loop.
+:mod:`spherikin.backends.jit` and of the reference (:mod:`spherikin.backends.reference`),
+in the same order, except that a vector is normalised by one division and three
+products (a rounding's difference); every decision is taken on the same values.
 """
 
 from __future__ import annotations
@@ -71,7 +72,8 @@ def lane_normal(p0: float, p1: float, p2: float, q0: float, q1: float, q2: float
     y = c01 if first else (c11 if second else c21)
     z = c02 if first else (c12 if second else c22)
     bad = bad | (not best > TRIPLE_TOL)
-    return (NAN if bad else x / best), (NAN if bad else y / best), (NAN if bad else z / best)
+    inv = 1.0 / best
+    return (NAN if bad else x * inv), (NAN if bad else y * inv), (NAN if bad else z * inv)
 
 
 @njit
@@ -116,9 +118,10 @@ def kennedy_lanes(s: int, nb: int, ax: Any, nn: int, prim: Any, n_prim: Any, ste
                 x2 = geo[a, c, 0, e] * geo[c, b, 1, e] - geo[a, c, 1, e] * geo[c, b, 0, e]
                 ln = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
                 ok = (ln > KENNEDY_TOL) & (abs(ln) < np.inf)
-                normals[u, 0, e] = x0 / ln if ok else NAN
-                normals[u, 1, e] = x1 / ln if ok else NAN
-                normals[u, 2, e] = x2 / ln if ok else NAN
+                inv = 1.0 / ln
+                normals[u, 0, e] = x0 * inv if ok else NAN
+                normals[u, 1, e] = x1 * inv if ok else NAN
+                normals[u, 2, e] = x2 * inv if ok else NAN
                 cw[u, e] = (0.0 if math.isnan(ln) else ln) * min(wt[a, c, e], wt[c, b, e])
         for e in range(nb):
             best[0, e] = 0.0
@@ -145,7 +148,8 @@ def kennedy_lanes(s: int, nb: int, ax: Any, nn: int, prim: Any, n_prim: Any, ste
         for e in range(nb):
             bq = best[0, e]
             ok = bq > KENNEDY_TOL
-            x, y, z = best[2, e] / bq, best[3, e] / bq, best[4, e] / bq
+            inv = 1.0 / bq
+            x, y, z = best[2, e] * inv, best[3, e] * inv, best[4, e] * inv
             sg = lane_sign(x, y, z)
             p0 = x * sg + 0.0 if ok else NAN
             p1 = y * sg + 0.0 if ok else NAN
@@ -202,7 +206,8 @@ def pole_lanes(nb: int, ax: Any, path: Any, la: int, lb: int, ca: int, cb: int, 
         w0, w1, w2 = om[0, e], om[1, e], om[2, e]
         n1 = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         moving = n1 > tol
-        u0, u1, u2 = w0 / n1, w1 / n1, w2 / n1
+        inv = 1.0 / n1
+        u0, u1, u2 = w0 * inv, w1 * inv, w2 * inv
         sg = lane_sign(u0, u1, u2)
         g0, g1, g2 = geo[ca, cb, 0, e], geo[ca, cb, 1, e], geo[ca, cb, 2, e]
         v0 = u0 * sg + 0.0
