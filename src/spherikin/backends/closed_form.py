@@ -103,106 +103,139 @@ def _frame(p: Any, m: Any, out: Any) -> None:
     out[2, 2] = p[0] * e1 - p[1] * e0
 
 
+@njit(inline="always")
+def _mv(r: Any, ri: int, v: Any, vi: int, out: Any, oi: int) -> None:
+    """out[oi] = r[ri] v[vi] (a 3 x 3 matrix of a stack times a vector of a stack)."""
+    for i in range(3):
+        out[oi, i] = r[ri, i, 0] * v[vi, 0] + r[ri, i, 1] * v[vi, 1] + r[ri, i, 2] * v[vi, 2]
+
+
+@njit(inline="always")
+def _frame_rows(w: Any, ip: int, im: int, f: Any, k: int) -> None:
+    """_frame of the vectors w[ip], w[im] into f[k]."""
+    p0, p1, p2 = w[ip, 0], w[ip, 1], w[ip, 2]
+    d = w[im, 0] * p0 + w[im, 1] * p1 + w[im, 2] * p2
+    e0, e1, e2 = w[im, 0] - d * p0, w[im, 1] - d * p1, w[im, 2] - d * p2
+    n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    e0, e1, e2 = e0 / n, e1 / n, e2 / n
+    f[k, 0, 0], f[k, 1, 0], f[k, 2, 0] = p0, p1, p2
+    f[k, 0, 1], f[k, 1, 1], f[k, 2, 1] = e0, e1, e2
+    f[k, 0, 2] = p1 * e2 - p2 * e1
+    f[k, 1, 2] = p2 * e0 - p0 * e2
+    f[k, 2, 2] = p0 * e1 - p1 * e0
+
+
+@njit(inline="always")
+def _frame_product(f: Any, rb: Any, b: int) -> None:
+    """rb[b] = f[0] f[1]^T."""
+    for i in range(3):
+        for j in range(3):
+            rb[b, i, j] = f[0, i, 0] * f[1, j, 0] + f[0, i, 1] * f[1, j, 1] + f[0, i, 2] * f[1, j, 2]
+
+
 @njit
 def _closed_form_block(blk: int, n_blocks: int, vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any,
                        dyads: Any, signs: Any, carrier: Any, n_bodies: int, out: Any,
                        disc_out: Any) -> None:  # pragma: no cover
-    """Poses blk, blk + n_blocks, ... of the dyad closed form (serial)."""
+    """The poses of block `blk` of `n_blocks` contiguous blocks of the batch (serial).
+
+    The scratch (link and body orientations) is set up once per block: the identity of
+    every link, whose children the inner joints' rotations overwrite at every pose, and
+    the bodies, each overwritten by the dyad that solves it. No array views are taken in
+    the loop over the poses (each would count references).
+    """
     n = vec.shape[0]
+    lo = (n * blk) // n_blocks
+    hi = (n * (blk + 1)) // n_blocks
     n_links = body.shape[0]
     n_j = axes0.shape[0]
+    n_inner = inner.shape[0]
+    n_dyads = dyads.shape[0]
     rel = np.empty((n_links, 3, 3))
     rb = np.empty((n_bodies, 3, 3))
+    for l_ in range(n_links):
+        for i in range(3):
+            for j in range(3):
+                rel[l_, i, j] = 1.0 if i == j else 0.0
+    for b in range(n_bodies):
+        for i in range(3):
+            for j in range(3):
+                rb[b, i, j] = (1.0 if i == j else 0.0) if b == 0 else np.nan
     local = np.empty((3, 3))
-    tmp = np.empty((3, 3))
-    f1 = np.empty((3, 3))
-    f2 = np.empty((3, 3))
-    p = np.empty(3)
-    q = np.empty(3)
-    px = np.empty(3)
-    mx = np.empty(3)
-    qy = np.empty(3)
-    my = np.empty(3)
-    v1 = np.empty(3)
-    mm = np.empty(3)
-    for e in range(blk, n, n_blocks):
-        for l_ in range(n_links):
-            for i in range(3):
-                for j in range(3):
-                    rel[l_, i, j] = 1.0 if i == j else 0.0
-        for t in range(inner.shape[0]):
+    f = np.empty((2, 3, 3))
+    # rows: 0 scratch, 1 p, 2 q, 3 px, 4 mx, 5 qy, 6 my, 7 m
+    w = np.empty((8, 3))
+    for e in range(lo, hi):
+        for t in range(n_inner):
             jt, parent, child, k = inner[t, 0], inner[t, 1], inner[t, 2], inner[t, 3]
             _rodrigues(axes0[jt, 0], axes0[jt, 1], axes0[jt, 2], inner_sign[t] * vec[e, k], local)
             for i in range(3):
+                r0, r1, r2 = rel[parent, i, 0], rel[parent, i, 1], rel[parent, i, 2]
                 for j in range(3):
-                    tmp[i, j] = rel[parent, i, 0] * local[0, j] + rel[parent, i, 1] * local[1, j] \
-                        + rel[parent, i, 2] * local[2, j]
-            rel[child] = tmp
-        for b in range(n_bodies):
-            for i in range(3):
-                for j in range(3):
-                    rb[b, i, j] = (1.0 if i == j else 0.0) if b == 0 else np.nan
-        for d in range(dyads.shape[0]):
-            jp, jm, jq, bx, by, kp, kq, spx, smx, sqy, smy = dyads[d]
+                    rel[child, i, j] = r0 * local[0, j] + r1 * local[1, j] + r2 * local[2, j]
+        for d in range(n_dyads):
+            jp, jm, jq, bx, by = dyads[d, 0], dyads[d, 1], dyads[d, 2], dyads[d, 3], dyads[d, 4]
+            kp, kq = dyads[d, 5], dyads[d, 6]
             # p = rb[body kp] rel[kp] a_p, q likewise
-            _matvec(rel[kp], axes0[jp], v1)
-            _matvec(rb[body[kp]], v1, p)
-            _matvec(rel[kq], axes0[jq], v1)
-            _matvec(rb[body[kq]], v1, q)
-            _matvec(rel[spx], axes0[jp], px)
-            _matvec(rel[smx], axes0[jm], mx)
-            _matvec(rel[sqy], axes0[jq], qy)
-            _matvec(rel[smy], axes0[jm], my)
-            cp = px[0] * mx[0] + px[1] * mx[1] + px[2] * mx[2]
-            cq = qy[0] * my[0] + qy[1] * my[1] + qy[2] * my[2]
-            g = p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+            _mv(rel, kp, axes0, jp, w, 0)
+            _mv(rb, body[kp], w, 0, w, 1)
+            _mv(rel, kq, axes0, jq, w, 0)
+            _mv(rb, body[kq], w, 0, w, 2)
+            _mv(rel, dyads[d, 7], axes0, jp, w, 3)
+            _mv(rel, dyads[d, 8], axes0, jm, w, 4)
+            _mv(rel, dyads[d, 9], axes0, jq, w, 5)
+            _mv(rel, dyads[d, 10], axes0, jm, w, 6)
+            p0, p1, p2 = w[1, 0], w[1, 1], w[1, 2]
+            q0, q1, q2 = w[2, 0], w[2, 1], w[2, 2]
+            cp = w[3, 0] * w[4, 0] + w[3, 1] * w[4, 1] + w[3, 2] * w[4, 2]
+            cq = w[5, 0] * w[6, 0] + w[5, 1] * w[6, 1] + w[5, 2] * w[6, 2]
+            g = p0 * q0 + p1 * q1 + p2 * q2
             den = 1.0 - g * g
             aa = (cp - cq * g) / den
             bb = (cq - cp * g) / den
             disc = 1.0 - aa * aa - bb * bb - 2.0 * aa * bb * g
             disc_out[e, d] = disc if den > 1e-14 else np.nan
             c = signs[d] * math.sqrt(max(disc, 0.0) / den)
-            x0 = p[1] * q[2] - p[2] * q[1]
-            x1 = p[2] * q[0] - p[0] * q[2]
-            x2 = p[0] * q[1] - p[1] * q[0]
-            m0 = aa * p[0] + bb * q[0] + c * x0
-            m1 = aa * p[1] + bb * q[1] + c * x1
-            m2 = aa * p[2] + bb * q[2] + c * x2
+            x0 = p1 * q2 - p2 * q1
+            x1 = p2 * q0 - p0 * q2
+            x2 = p0 * q1 - p1 * q0
+            m0 = aa * p0 + bb * q0 + c * x0
+            m1 = aa * p1 + bb * q1 + c * x1
+            m2 = aa * p2 + bb * q2 + c * x2
             nm = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
             if not (disc >= -1e-12) or not (den > 1e-14):
                 nm = np.nan
-            mm[0], mm[1], mm[2] = m0 / nm, m1 / nm, m2 / nm
-            _frame(p, mm, f1)
-            _frame(px, mx, f2)
-            for i in range(3):
-                for j in range(3):
-                    rb[bx, i, j] = f1[i, 0] * f2[j, 0] + f1[i, 1] * f2[j, 1] + f1[i, 2] * f2[j, 2]
-            _frame(q, mm, f1)
-            _frame(qy, my, f2)
-            for i in range(3):
-                for j in range(3):
-                    rb[by, i, j] = f1[i, 0] * f2[j, 0] + f1[i, 1] * f2[j, 1] + f1[i, 2] * f2[j, 2]
+            w[7, 0], w[7, 1], w[7, 2] = m0 / nm, m1 / nm, m2 / nm
+            _frame_rows(w, 1, 7, f, 0)
+            _frame_rows(w, 3, 4, f, 1)
+            _frame_product(f, rb, bx)
+            _frame_rows(w, 2, 7, f, 0)
+            _frame_rows(w, 5, 6, f, 1)
+            _frame_product(f, rb, by)
         bad = False
         for j in range(n_j):
             lk = carrier[j]
-            bk = body[lk]
-            _matvec(rel[lk], axes0[j], v1)
-            _matvec(rb[bk], v1, p)
-            for i in range(3):
-                out[e, j, i] = p[i]
-                if not np.isfinite(p[i]):
-                    bad = True
+            _mv(rel, lk, axes0, j, w, 0)
+            _mv(rb, body[lk], w, 0, w, 1)
+            x0, x1, x2 = w[1, 0], w[1, 1], w[1, 2]
+            out[e, j, 0], out[e, j, 1], out[e, j, 2] = x0, x1, x2
+            if not (np.isfinite(x0) and np.isfinite(x1) and np.isfinite(x2)):
+                bad = True
         if bad:
             for j in range(n_j):
                 for i in range(3):
                     out[e, j, i] = np.nan
 
 
+#: Poses per block of the parallel closed form (contiguous, so threads write apart).
+BLOCK_POSES = 2048
+
+
 @njit(parallel=True)
 def _closed_form_kernel(vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any, dyads: Any,
                         signs: Any, carrier: Any, n_bodies: int, out: Any, disc_out: Any) -> None:  # pragma: no cover
-    """All poses, in interleaved blocks over the threads."""
-    n_blocks = min(vec.shape[0], 64)
+    """All poses, in contiguous blocks over the threads."""
+    n_blocks = max(1, min(256, vec.shape[0] // BLOCK_POSES))
     for blk in prange(n_blocks):
         _closed_form_block(blk, n_blocks, vec, axes0, body, inner, inner_sign, dyads, signs, carrier, n_bodies,
                            out, disc_out)

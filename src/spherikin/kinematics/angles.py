@@ -269,6 +269,48 @@ def absolute_at_file(mech: Mechanism, joint: str) -> float:
 
 
 # ---------------------------------------------------------------------- points carried by links
+def link_pair(mech: Mechanism, link: str) -> tuple[int, int] | None:
+    """The two joints whose axes fix a link's rotation in :func:`link_rotations`: the
+    first pair, in the file's joint order, with non-parallel axes.
+
+    Returns
+    -------
+    (int, int) or None
+        Joint indices; None for the frame (it does not turn).
+
+    Raises
+    ------
+    InputError
+        For an unknown link, or one that carries no two joints with non-parallel axes.
+    """
+    if link not in mech.link_index:
+        raise InputError(f"no link {link!r}; links are {', '.join(mech.links)}", "trace_point", key=link)
+    if link == mech.frame:
+        return None
+    carried = [j for j, joint in enumerate(mech.joints) if link in joint.links]
+    pair = next(((a, b) for i, a in enumerate(carried) for b in carried[i + 1:]
+                 if _not_parallel(mech.axes[a], mech.axes[b])), None)
+    if pair is None:
+        raise InputError(f"link {link!r} carries no two joints with non-parallel axes; its rotation is not "
+                         "fixed by the joint axes", "trace_point", key=link)
+    return pair
+
+
+def unit_point(point: FloatArray, link: str) -> FloatArray:
+    """A point of :func:`point_paths` scaled to the unit sphere.
+
+    Raises
+    ------
+    InputError
+        For a zero or non-finite point (argument ``trace_point``, key `link`).
+    """
+    p = np.asarray(point, dtype=float)
+    n = float(np.linalg.norm(p)) if p.shape == (3,) and np.all(np.isfinite(p)) else 0.0
+    if n < 1e-12:
+        raise InputError(f"expected a finite, non-zero 3-vector, got {list(np.ravel(p))}", "trace_point", key=link)
+    return p / n
+
+
 def link_rotations(mech: Mechanism, axes: FloatArray, link: str) -> FloatArray:
     """The rotation of a link from the file's pose to poses: R with R u0 = u for each of
     the link's joint axes (u0 at the file's pose, u at the pose).
@@ -290,17 +332,10 @@ def link_rotations(mech: Mechanism, axes: FloatArray, link: str) -> FloatArray:
         Where the link carries no two joints with non-parallel axes (its turn is then not
         fixed by the pose).
     """
-    if link not in mech.link_index:
-        raise InputError(f"no link {link!r}; links are {', '.join(mech.links)}", "trace_point", key=link)
+    pair = link_pair(mech, link)
     axes = np.asarray(axes, dtype=float)
-    if link == mech.frame:
-        return np.broadcast_to(np.eye(3), (*axes.shape[:-2], 3, 3)).copy()
-    carried = [j for j, joint in enumerate(mech.joints) if link in joint.links]
-    pair = next(((a, b) for i, a in enumerate(carried) for b in carried[i + 1:]
-                 if _not_parallel(mech.axes[a], mech.axes[b])), None)
     if pair is None:
-        raise InputError(f"link {link!r} carries no two joints with non-parallel axes; its rotation is not "
-                         "fixed by the joint axes", "trace_point", key=link)
+        return np.broadcast_to(np.eye(3), (*axes.shape[:-2], 3, 3)).copy()
     a, b = pair
 
     def frame_of(u: FloatArray, v: FloatArray) -> FloatArray:
@@ -337,13 +372,10 @@ def point_paths(mech: Mechanism, axes: FloatArray, link: str, point: FloatArray)
         For an unknown link, a zero or non-finite point, or a link whose rotation is not
         fixed by its joints.
     """
-    p = np.asarray(point, dtype=float)
-    n = float(np.linalg.norm(p)) if p.shape == (3,) and np.all(np.isfinite(p)) else 0.0
-    if n < 1e-12:
-        raise InputError(f"expected a finite, non-zero 3-vector, got {list(np.ravel(p))}", "trace_point", key=link)
+    unit = unit_point(point, link)
     rot = link_rotations(mech, axes, link)
-    return np.einsum("...ij,j->...i", rot, p / n)
+    return np.einsum("...ij,j->...i", rot, unit)
 
 
-__all__ = ["AnglePlan", "PoseAngles", "absolute_at_file", "absolute_inputs", "angle_plan", "link_rotations",
-           "point_paths", "pose_angles", "wrap"]
+__all__ = ["AnglePlan", "PoseAngles", "absolute_at_file", "absolute_inputs", "angle_plan", "link_pair",
+           "link_rotations", "point_paths", "pose_angles", "unit_point", "wrap"]

@@ -76,6 +76,10 @@ def chunk_variables(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice)
     :func:`~spherikin.sweeps.dataset.layout`), self-contained: the signed measures'
     steps from the previous row are computed from that row's pose, recomputed here.
 
+    Each variable is an array of its stored type, written to the file as it is: the
+    analysis's rows (views of the kernel's output), the angles and points in one pass
+    over the poses (:func:`~spherikin.sweeps.dataset.angle_values`).
+
     Returns
     -------
     dict of ndarray
@@ -89,12 +93,10 @@ def chunk_variables(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice)
     out = analyze_poses(mech, axes, spec.tol, signed=True)
     w, f2 = out.pop("W"), out.pop("f_II")
     values: dict[str, NDArray[Any]] = {k: v[skip:] for k, v in out.items()}
-    values["branch"] = np.where(values["assembled"], poser.branch, -1).astype(np.int32)
+    values["branch"] = np.where(values["assembled"], np.int32(poser.branch), np.int32(-1))
     ax = axes[skip:]
     with np.errstate(invalid="ignore"):
-        values.update(angle_values(mech, ax))
-        for k, (link, p) in enumerate(spec.points, start=1):
-            values[f"point_{k}"] = point_paths(mech, ax, link, np.asarray(p))
+        values.update(angle_values(mech, ax, spec.points))
         if is_square(mech):
             wr = w[skip:]
             values["signed_II"] = f2[skip:]

@@ -17,8 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..backends import NOT_ASSEMBLED, measure_names
+from ..backends.angles import angles_compiled
+from ..backends.jit import HAVE_NUMBA
 from ..errors import InputError
-from ..kinematics.angles import angle_plan, pose_angles, wrap
+from ..kinematics.angles import angle_plan, point_paths, pose_angles, wrap
 from ..kinematics.singularity import TYPE_NAMES
 from ..kinematics.velocity import is_square
 from ..model import Mechanism
@@ -179,13 +181,34 @@ def angle_vars(mech: Mechanism, dims: tuple[str, ...], shape: tuple[int, ...]) -
     return out
 
 
-def angle_values(mech: Mechanism, axes: FloatArray) -> dict[str, FloatArray]:
-    """The values of :func:`angle_vars` (degrees) at poses (..., J, 3)."""
+def angle_values(mech: Mechanism, axes: FloatArray,
+                 points: Sequence[tuple[str, Any]] = ()) -> dict[str, FloatArray]:
+    """The values of :func:`angle_vars` (degrees) at poses (..., J, 3), and ``point_<k>``
+    (..., 3) of the points fixed to links `points` (``(link, point)``, numbered from 1).
+
+    Computed by the compiled kernel (:func:`spherikin.backends.angles.angles_compiled`,
+    one pass over the poses) where numba is installed, else by the reference
+    (:func:`~spherikin.kinematics.angles.pose_angles`,
+    :func:`~spherikin.kinematics.angles.point_paths`); each variable is a contiguous array.
+    """
+    names = [f"angle_{j.name}" for j in mech.joints]
+    trans = [f"transmission_{mech.joints[j].name}" for j in angle_plan(mech).transmission]
+    one = len(mech.inputs) == 1
+    if HAVE_NUMBA:
+        k = angles_compiled(mech, axes, points, degrees=True, output_angle=one)
+        out = dict(zip(names, k.absolute))
+        if k.output_angle is not None:
+            out["output_angle"] = k.output_angle
+        out.update(zip(trans, k.transmission))
+        out.update({f"point_{i}": p for i, p in enumerate(k.points, start=1)})
+        return out
     a = pose_angles(mech, axes)
-    out = {f"angle_{name}": np.degrees(a.absolute[..., j]) for j, name in enumerate(a.joints)}
-    if a.output_angle is not None and len(mech.inputs) == 1:
+    out = {name: np.degrees(a.absolute[..., j]) for j, name in enumerate(names)}
+    if a.output_angle is not None and one:
         out["output_angle"] = np.degrees(a.output_angle)
-    out.update({f"transmission_{name}": np.degrees(v) for name, v in a.transmission.items()})
+    out.update({name: np.degrees(v) for name, v in zip(trans, a.transmission.values())})
+    for i, (link, p) in enumerate(points, start=1):
+        out[f"point_{i}"] = point_paths(mech, axes, link, np.asarray(p))
     return out
 
 

@@ -43,15 +43,23 @@ class Axis:
     step: float
 
     @property
+    def size(self) -> int:
+        """The number of samples."""
+        return max(math.floor((self.stop - self.start) / self.step + 1e-9) + 1, 1)
+
+    @property
     def degrees(self) -> FloatArray:
         """The samples, shape (n,), degrees: ``start + k step`` up to ``stop``."""
-        n = math.floor((self.stop - self.start) / self.step + 1e-9) + 1
-        return np.asarray(self.start + self.step * np.arange(max(n, 1)), dtype=float)
+        return self.degrees_of(slice(None))
 
     @property
     def radians(self) -> FloatArray:
         """The samples, shape (n,), radians."""
         return np.asarray(np.radians(self.degrees), dtype=float)
+
+    def degrees_of(self, rows: slice) -> FloatArray:
+        """The samples ``degrees[rows]``, computed alone (equal to them bit for bit)."""
+        return np.asarray(self.start + self.step * np.arange(*rows.indices(self.size)), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -84,7 +92,7 @@ class SweepSpec:
     @property
     def shape(self) -> tuple[int, ...]:
         """The grid's shape: the number of samples of each swept input."""
-        return tuple(len(a.degrees) for a in self.axes)
+        return tuple(a.size for a in self.axes)
 
     def as_json(self, mech: Mechanism) -> str:
         """The mechanism and the arguments as canonical JSON (the Dataset's ``spec``)."""
@@ -186,9 +194,8 @@ def input_vectors(mech: Mechanism, spec: SweepSpec, rows: slice | None = None) -
     ndarray, shape (n_0, [n_1,] n_inputs)
         Radians, in ``mech.inputs`` order; held inputs at their offsets.
     """
-    grids = [a.radians for a in spec.axes]
-    if rows is not None:
-        grids[0] = grids[0][rows]
+    first = np.radians(spec.axes[0].degrees_of(rows if rows is not None else slice(None)))
+    grids = [first, *(a.radians for a in spec.axes[1:])]
     mesh = np.meshgrid(*grids, indexing="ij")
     shape = mesh[0].shape
     out = np.zeros((*shape, len(mech.inputs)))

@@ -28,6 +28,11 @@ from .dataset import Layout
 FloatArray = NDArray[np.float64]
 
 _NC_TYPES = {"float64": "f8", "int8": "i1", "int32": "i4", "bool": "i1"}
+#: HDF5's chunk cache of each variable while the file is written: smaller than a chunk,
+#: so that a chunk written whole goes straight to the file (not copied into a cache
+#: that would grow to 64 MB per variable, nor written with its fill value first).
+_CHUNK_CACHE_BYTES = 1024
+_CHUNK_CACHE_SLOTS = 7
 _NP_TYPES = {"float64": np.float64, "int8": np.int8, "int32": np.int32, "bool": np.int8}
 
 
@@ -64,6 +69,8 @@ class GridFile:
         #: variables until :meth:`close` fills them (HDF5 leaves them undefined).
         self.fresh = fresh
         self.written: list[tuple[int, int]] = []
+        #: The ``computed`` rows of the last chunk written (reused).
+        self._ones: NDArray[np.int8] | None = None
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -107,6 +114,7 @@ class GridFile:
                 sizes = [*chunk, 3] if "xyz" in v.dims else chunk
                 fill = np.nan if v.dtype == "float64" else False
                 var = nc.createVariable(v.name, _NC_TYPES[v.dtype], v.dims, chunksizes=sizes, fill_value=fill)
+                var.set_var_chunk_cache(size=_CHUNK_CACHE_BYTES, nelems=_CHUNK_CACHE_SLOTS)
                 attrs = dict(v.attrs)
                 if v.dtype == "bool":
                     attrs["dtype"] = "bool"
@@ -172,18 +180,23 @@ class GridFile:
 
     def write(self, rows: slice, values: dict[str, NDArray[Any]]) -> None:
         """Write the rows of one chunk: every layout variable in `values`, then
-        ``computed`` true, then flush to disk."""
+        ``computed`` true, then flush to disk.
+
+        Booleans are written as their bytes (int8 0 and 1), without a copy.
+        """
         names = {v.name: v for v in self.layout.variables}
         for name, value in values.items():
             v = names.get(name)
             if v is None or name == "computed":
                 continue
             arr = np.asarray(value)
-            if v.dtype == "bool":
-                arr = arr.astype(np.int8)
+            if arr.dtype == np.bool_:
+                arr = arr.view(np.int8)  # stored as int8 (0, 1): the same bytes
             self.nc.variables[name][rows] = arr
-        self.nc.variables["computed"][rows] = np.ones(
-            (rows.stop - rows.start, *self.layout.shape[1:]), dtype=np.int8)
+        shape = (rows.stop - rows.start, *self.layout.shape[1:])
+        if self._ones is None or self._ones.shape != shape:
+            self._ones = np.ones(shape, dtype=np.int8)
+        self.nc.variables["computed"][rows] = self._ones
         self.nc.sync()
         self.written.append((rows.start, rows.stop))
 
@@ -212,9 +225,10 @@ class GridFile:
         out: dict[str, NDArray[Any]] = {}
         kinds = {v.name: v.dtype for v in self.layout.variables}
         for name in names:
-            raw = self.nc.variables[name][rows]
-            arr = np.ma.filled(raw, np.nan) if kinds.get(name) == "float64" else np.ma.filled(raw, 0)
-            out[name] = arr.astype(bool) if kinds.get(name) == "bool" else np.asarray(arr)
+            var = self.nc.variables[name]
+            var.set_auto_mask(False)  # the floats' fill is NaN already; no masked array to fill
+            arr = np.asarray(var[rows])
+            out[name] = arr.astype(bool) if kinds.get(name) == "bool" else arr
         return out
 
     def chunks_of(self, chunks: Sequence[slice], names: Sequence[str]) -> Iterator[tuple[slice, dict[str, NDArray[Any]]]]:
