@@ -243,6 +243,11 @@ def design_command(
     param: Annotated[list[str] | None, typer.Option(
         "--param", "-p", help="JOINT.polar=START:STOP:STEP or JOINT.azimuth=... (degrees): a joint axis's "
         "spherical angles in the file's pose.")] = None,
+    dim: Annotated[list[str] | None, typer.Option(
+        "--dim", "-d", help="NAME=START:STOP:STEP (degrees): with MECH a family of `spherikin new`, a dimension of "
+        "it (an option of `spherikin new FAMILY`).")] = None,
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", help="NAME=DEG: with --dim, hold a dimension of the family at a value (default: the family's).")] = None,
     input: Annotated[list[str] | None, typer.Option(
         "--input", "-i", help="NAME=START:STOP:STEP: the range swept per design (default -180:180:2; must contain 0).")] = None,
     scheduler: Annotated[str | None, typer.Option(
@@ -255,6 +260,13 @@ def design_command(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Vary the geometry over a grid of designs and record, per design and input, the singularity-free range around the file's pose and the widest type II-free and singularity-free intervals of the swept range."""
+    if dim or set_:  # a family's dimensions: spherikin design FAMILY --dim NAME=START:STOP:STEP
+        from .design_opt import family_design
+
+        if param:
+            raise InputError("give either --dim (a family's dimensions) or --param (a joint axis), not both")
+        return family_design(mech, dim or [], set_, input, scheduler, chunk, out, resume, tol, json_out, progress,
+                             _progress, _interrupted)
     mechanism = load(mech)
     params = tuple(dz.parse_parameter(p, mechanism) for p in (param or []))
     given = {n: sw.Axis(n, *r) for n, r in _ranges(input, mechanism).items()}
