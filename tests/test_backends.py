@@ -274,3 +274,18 @@ def test_compiled_outputs_of_the_kernel_and_of_analysis_kernel_agree() -> None:
             np.testing.assert_array_equal(one[key][0], res[key][e], err_msg=key)
         np.testing.assert_array_equal(w1[0], w[e])
         assert f1[0] == f2[e] or (np.isnan(f1[0]) and np.isnan(f2[e]))
+
+
+def test_the_kernel_cache_key_follows_its_helpers() -> None:
+    """numba keys its on-disk cache of a kernel on the kernel's own source file: the
+    helpers compiled into the kernels (lanes.py, linalg.py) are fingerprinted in
+    compiled.py, so that changing one of them changes compiled.py and its cache."""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(compiled_backend.__file__).parent
+    digest = hashlib.sha256()
+    for name in ("lanes.py", "linalg.py"):
+        digest.update((here / name).read_bytes())
+    assert compiled_backend.HELPER_SOURCES == digest.hexdigest(), (
+        "lanes.py or linalg.py changed: set compiled.HELPER_SOURCES to their new sha256")

@@ -5,8 +5,9 @@ innermost loops run over the poses and compile to vector instructions (see
 :mod:`spherikin.backends.lanes`). The null space of the loop equations comes from a
 Householder QR of C^T; the rank measures, smallest singular values of [C; X], from the
 Gram matrix of [C; X] in the basis of that QR (Householder tridiagonalisation,
-Laguerre's method), or, where they are below 1e-2, from one-sided Jacobi on the pose's
-own matrix (to the absolute accuracy of LAPACK's).
+Laguerre's method) or, where they are below 1e-2, as ||[C; X] y|| for the singular
+vector y of inverse iteration on that Gram matrix (to the absolute accuracy of LAPACK's);
+one-sided Jacobi on the pose's own matrix where Laguerre's method does not settle.
 """
 
 from __future__ import annotations
@@ -225,8 +226,9 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
     q < cnt, from the QR C^T = Q R (R the upper triangle of r[:m_rows, :m_rows, e]) and
     the rows of X Q (x[:n_x, :, e]): in the Q basis the matrix is [[R^T, 0], [X Q]], whose
     Gram matrix is [[R R^T, 0], [0, 0]] + (X Q)^T (X Q). The Gram route where the value
-    is at least 1e-2 (relative error below 1e-13), one-sided Jacobi on the pose's matrix
-    otherwise (w: scratch (m_rows + n_x, n_j))."""
+    is at least 1e-2 (relative error below 1e-13), the Rayleigh quotient of its inverse
+    iteration below (:func:`_rayleigh_lanes`), one-sided Jacobi on the pose's matrix
+    where Laguerre's method does not settle (w: scratch (m_rows + n_x, n_j))."""
     if m_rows + n_x < n_j:
         for q in range(cnt):
             out[lanes[q]] = 0.0
@@ -256,10 +258,18 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
             for q in range(cnt):
                 g[j, i, q] = g[i, j, q]
     _tri_smallest_lanes(g, n_j, cnt, v, pw, sc, lam, state)
+    small = 0
     for q in range(cnt):
         e = lanes[q]
-        if lam[q] >= 1e-4:
-            out[e] = math.sqrt(lam[q])
+        now = lam[q]
+        out[e] = math.sqrt(now) if now >= 1e-4 else -1.0
+        state[small] = q
+        small += 1 if (now < 1e-4) & (now >= 0.0) else 0
+    if small:
+        _rayleigh_lanes(r, m_rows, n_j, x, n_x, lanes, state, small, lam, g, v, pw, sc, out)
+    for q in range(cnt):
+        e = lanes[q]
+        if lam[q] >= 0.0:
             continue
         for i in range(m_rows):
             for j in range(n_j):
@@ -268,3 +278,106 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
             for j in range(n_j):
                 w[m_rows + t, j] = x[t, j, e]
         out[e] = _jacobi_columns(w, m_rows + n_x, n_j)
+
+
+@njit
+def _rayleigh_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, sel: Any, cnt: int, lam: Any,
+                    g: Any, y: Any, z: Any, sc: Any, out: Any) -> None:  # pragma: no cover
+    """out[e] for e = lanes[sel[p]], p < cnt: the smallest singular value of [C; X] as
+    ||M y|| for the unit vector y of two steps of inverse iteration on G - lam I (G the
+    Gram matrix, lam[sel[p]] >= 0 its smallest eigenvalue from below, by Laguerre;
+    Cholesky, a pivot below 1e-15 trace(G) raised to it), M = [[R^T, 0], [X Q]] itself:
+    the value is good to about eps ||M|| absolute, like LAPACK's (the error of y enters
+    squared), where sqrt(lam) is good to eps ||G|| / sigma only."""
+    for i in range(n_j):
+        for j in range(i, n_j):
+            for p in range(cnt):
+                g[i, j, p] = 0.0
+            if j < m_rows:
+                for k in range(j, m_rows):
+                    for p in range(cnt):
+                        e = lanes[sel[p]]
+                        g[i, j, p] += r[i, k, e] * r[j, k, e]
+            for t in range(n_x):
+                for p in range(cnt):
+                    e = lanes[sel[p]]
+                    g[i, j, p] += x[t, i, e] * x[t, j, e]
+            for p in range(cnt):
+                g[j, i, p] = g[i, j, p]
+    for p in range(cnt):
+        sc[0, p] = 0.0
+        sc[2, p] = lam[sel[p]]
+    for i in range(n_j):
+        for p in range(cnt):
+            sc[0, p] += g[i, i, p]
+    # G - lam I = L L^T, L in the lower triangle of g
+    for j in range(n_j):
+        for p in range(cnt):
+            sc[1, p] = g[j, j, p] - sc[2, p]
+        for k in range(j):
+            for p in range(cnt):
+                sc[1, p] -= g[j, k, p] * g[j, k, p]
+        for p in range(cnt):
+            floor = 1e-15 * sc[0, p]
+            d = sc[1, p]
+            g[j, j, p] = math.sqrt(max(floor, d))
+        for i in range(j + 1, n_j):
+            for p in range(cnt):
+                sc[1, p] = g[i, j, p]
+            for k in range(j):
+                for p in range(cnt):
+                    sc[1, p] -= g[i, k, p] * g[j, k, p]
+            for p in range(cnt):
+                g[i, j, p] = sc[1, p] / g[j, j, p]
+    for i in range(n_j):
+        for p in range(cnt):
+            y[i, p] = 1.0
+    for _it in range(2):
+        for i in range(n_j):  # L z = y
+            for p in range(cnt):
+                sc[1, p] = y[i, p]
+            for k in range(i):
+                for p in range(cnt):
+                    sc[1, p] -= g[i, k, p] * z[k, p]
+            for p in range(cnt):
+                z[i, p] = sc[1, p] / g[i, i, p]
+        for ii in range(n_j):  # L^T y = z
+            i = n_j - 1 - ii
+            for p in range(cnt):
+                sc[1, p] = z[i, p]
+            for k in range(i + 1, n_j):
+                for p in range(cnt):
+                    sc[1, p] -= g[k, i, p] * y[k, p]
+            for p in range(cnt):
+                y[i, p] = sc[1, p] / g[i, i, p]
+        for p in range(cnt):
+            sc[1, p] = 0.0
+        for i in range(n_j):
+            for p in range(cnt):
+                sc[1, p] += y[i, p] * y[i, p]
+        for p in range(cnt):
+            sc[1, p] = 1.0 / math.sqrt(sc[1, p])
+        for i in range(n_j):
+            for p in range(cnt):
+                y[i, p] *= sc[1, p]
+    # ||M y||^2: the rows of R^T, then those of X Q
+    for p in range(cnt):
+        sc[1, p] = 0.0
+    for i in range(m_rows):
+        for p in range(cnt):
+            sc[3, p] = 0.0
+        for k in range(i + 1):
+            for p in range(cnt):
+                sc[3, p] += r[k, i, lanes[sel[p]]] * y[k, p]
+        for p in range(cnt):
+            sc[1, p] += sc[3, p] * sc[3, p]
+    for t in range(n_x):
+        for p in range(cnt):
+            sc[3, p] = 0.0
+        for j in range(n_j):
+            for p in range(cnt):
+                sc[3, p] += x[t, j, lanes[sel[p]]] * y[j, p]
+        for p in range(cnt):
+            sc[1, p] += sc[3, p] * sc[3, p]
+    for p in range(cnt):
+        out[lanes[sel[p]]] = math.sqrt(sc[1, p])
