@@ -1,0 +1,17 @@
+"""Certified singularity-free regions: interval proofs over boxes of inputs.
+
+:func:`certify` paves a box of inputs (degrees) into free, singular, undecided and
+unassembled boxes, :func:`certify_around` finds the largest certified free box about a
+pose. The proofs are Arb enclosures (python-flint) of the closed form's poses and of the
+type I and II measures (:mod:`spherikin.certify.enclose`); they need a mechanism that
+closes one RRR dyad at a time (:func:`spherikin.position.dyad_plan`: the four-bar,
+slider-crank, 5R and the six-bars) with the spherical Gruebler count.
+"""
+
+from __future__ import annotations
+
+from .enclose import Enclosure, check_certifiable, enclose
+from .pave import TYPES, Around, Certificate, certify, certify_around, check_types
+
+__all__ = ["TYPES", "Around", "Certificate", "Enclosure", "certify", "certify_around", "check_certifiable",
+           "check_types", "enclose"]
