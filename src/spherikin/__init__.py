@@ -34,6 +34,7 @@ _WHERE = {
     "sweep": "api",
     "map": "api",
     "design": "api",
+    "optimize": "api",
     "ik": "api",
     "open_dataset": "api",
     "SpherikinError": "errors",
@@ -45,7 +46,7 @@ _WHERE = {
 __all__ = [
     "AssemblyError", "InputError", "Mechanism", "PathAnalysis", "PoseAnalysis", "PoseSolution", "SpecError",
     "SpherikinError", "__version__", "analyze", "builtin_names", "design", "ik", "load_mechanism", "map",
-    "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "solve_pose", "sweep", "trace",
+    "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "optimize", "solve_pose", "sweep", "trace",
 ]
 
 
@@ -69,7 +70,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eagerly
     from .analysis import PathAnalysis, PoseAnalysis, analyze
-    from .api import design, ik, map, modes, open_dataset, sweep, trace
+    from .api import design, ik, map, modes, open_dataset, optimize, sweep, trace
     from .errors import AssemblyError, InputError, SpecError, SpherikinError
     from .model import Mechanism
     from .position import PoseSolution, solve_pose

@@ -164,19 +164,27 @@ def map(mech: Mechanism, ranges: Mapping[str, Sequence[float]], **options: Any) 
     return sweep(mech, ranges, **options)
 
 
-def design(mech: Mechanism, parameters: Mapping[str, Sequence[float]],
+def design(mech: Mechanism | str, parameters: Mapping[str, Sequence[float]] | None = None,
            inputs: Mapping[str, Sequence[float]] | None = None, *, degrees: bool = False, tol: float = TOL,
            step: float | None = None, out: str | os.PathLike[str] | None = None, scheduler: Any = "inline",
-           chunk: int = 8, resume: bool = False, progress: Callable[[int, int], None] | None = None) -> Any:
-    """A design grid: for every combination of joint-axis angles, the singularity-free
-    range of each input (dask.distributed where a scheduler is given).
+           chunk: int = 8, resume: bool = False, progress: Callable[[int, int], None] | None = None,
+           dims: Mapping[str, Sequence[float]] | None = None, fixed: Mapping[str, float] | None = None) -> Any:
+    """A design grid: for every combination of joint-axis angles (or of a family's
+    dimensions), the singularity-free range of each input (dask.distributed where a
+    scheduler is given).
 
     Parameters
     ----------
-    mech : Mechanism
+    mech : Mechanism or str
+        A mechanism, or with `dims` a family of ``spherikin new`` (``"four-bar"``, ...).
     parameters : mapping of str to (start, stop, step)
         ``"JOINT.polar"`` or ``"JOINT.azimuth"`` -> the range of that spherical angle of
         the joint's axis in the file's pose.
+    dims : mapping of str to (start, stop, step), optional
+        With a family: its dimensions (:mod:`spherikin.design_dims`) and their ranges;
+        the Dataset is then that of docs/json.md, "design in a family's dimensions".
+    fixed : mapping of str to float, optional
+        With a family: dimensions held at a value (signs such as ``branch``: +1 or -1).
     inputs : mapping of str to (start, stop, step), optional
         The range swept per design (it must contain 0); default every input over a full
         turn in steps of `step`.
@@ -199,12 +207,91 @@ def design(mech: Mechanism, parameters: Mapping[str, Sequence[float]],
     xarray.Dataset
     """
     check_tol(tol)
+    if dims is not None:
+        return _family_design(mech, dims, fixed, inputs, degrees, tol, step, out, scheduler, chunk, resume, progress)
+    if not isinstance(mech, Mechanism) or parameters is None:
+        raise InputError("expected a Mechanism and parameters, or a family name and dims", "parameters")
     params = tuple(parse_parameter(f"{name}={a!r}:{b!r}:{c!r}", mech)
                    for name, (a, b, c) in _degrees(parameters, degrees, "parameters").items())
     given = {n: Axis(n, *r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
     step_deg = 2.0 if step is None else (float(step) if degrees else math.degrees(float(step)))
     spec = DesignSpec(params, default_inputs(mech, given, step_deg), tol)
     return run_design(mech, spec, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
+
+
+def _angle(value: float, degrees: bool) -> float:
+    return float(value) if degrees else math.degrees(float(value))
+
+
+def _fixed_texts(fixed: Mapping[str, float] | None, degrees: bool) -> list[str]:
+    from .design_dims import SIGNS
+
+    return [f"{k}={float(v) if k.replace('-', '_') in SIGNS else _angle(v, degrees)!r}"
+            for k, v in (fixed or {}).items()]
+
+
+def _family_design(family: Any, dims: Mapping[str, Sequence[float]], fixed: Mapping[str, float] | None,
+                   inputs: Mapping[str, Sequence[float]] | None, degrees: bool, tol: float, step: float | None,
+                   out: Any, scheduler: Any, chunk: int, resume: bool, progress: Any) -> Any:
+    from .design_dims import family_spec, run_family_design
+
+    texts = [f"{k}={_angle(a, degrees)!r}:{_angle(b, degrees)!r}:{_angle(c, degrees)!r}"
+             for k, (a, b, c) in dims.items()]
+    ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
+    step_deg = 2.0 if step is None else _angle(step, degrees)
+    spec, mech = family_spec(str(family), texts, _fixed_texts(fixed, degrees), ranges, tol, step_deg)  # type: ignore[arg-type]
+    return run_family_design(spec, mech, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
+
+
+def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str = "widest_free_ii",
+             constraints: Sequence[str] = (), fixed: Mapping[str, float] | None = None,
+             inputs: Mapping[str, Sequence[float]] | None = None, degrees: bool = False, tol: float = TOL,
+             seed: int = 0, maxiter: int = 30, popsize: int = 8, scheduler: Any = "inline", chunk: int = 4,
+             out: str | os.PathLike[str] | None = None, history: str | os.PathLike[str] | None = None,
+             progress: Callable[[int, float], None] | None = None) -> Any:
+    """Optimise a family's dimensions by differential evolution (:mod:`spherikin.design_opt`).
+
+    Parameters
+    ----------
+    family : str
+        A family of ``spherikin new``.
+    dims : mapping of str to (lo, hi)
+        The dimensions varied and their bounds.
+    objective : str
+        ``"widest_free_ii"``, ``"widest_free"`` or ``"min_transmission"`` (maximised).
+    constraints : sequence of str
+        ``"full_turn"``.
+    fixed, inputs, degrees, tol
+        As for :func:`design` with a family.
+    seed, maxiter, popsize : int
+    scheduler : str, distributed.Client, None or "inline"
+        ``"inline"`` (default) evaluates here; None starts a LocalCluster.
+    out : path, optional
+        The mechanism file of the best design (.yaml or .json).
+    history : path, optional
+        A NetCDF file of every design evaluated (docs/json.md).
+
+    Returns
+    -------
+    spherikin.design_opt.Result
+        ``best`` (dimension -> degrees, as in files), ``summary()``, every design evaluated.
+    """
+    from pathlib import Path
+
+    from .design_opt import best_file, history_dataset, problem
+    from .design_opt import optimize as run_optimize
+
+    check_tol(tol)
+    texts = [f"{k}={_angle(a, degrees)!r}:{_angle(b, degrees)!r}" for k, (a, b) in dims.items()]
+    ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
+    prob = problem(family, texts, _fixed_texts(fixed, degrees), objective, constraints, ranges, tol)  # type: ignore[arg-type]
+    result = run_optimize(prob, seed=seed, maxiter=maxiter, popsize=popsize, scheduler=scheduler, chunk=chunk,
+                          progress=progress)
+    if out is not None:
+        Path(out).write_text(best_file(prob, result, Path(out).suffix), encoding="utf-8")
+    if history is not None:
+        history_dataset(prob, result).to_netcdf(history)
+    return result
 
 
 def ik(mech: Mechanism, rotation: Any = None, *, tt: Sequence[float] | None = None,
@@ -267,4 +354,4 @@ def open_dataset(path: str | os.PathLike[str]) -> Any:
     return _open(path, lazy=True)
 
 
-__all__ = ["design", "ik", "map", "modes", "open_dataset", "sweep", "trace"]
+__all__ = ["design", "ik", "map", "modes", "open_dataset", "optimize", "sweep", "trace"]
