@@ -27,7 +27,7 @@ LAYERS: dict[str, int] = {
     "kinematics": 6,
     "backends": 7,
     "analysis": 8,
-    "sweeps": 9, "workspace": 9,
+    "sweeps": 9, "workspace": 9, "certify": 9,
     "designs": 10, "design_dims": 10, "design_opt": 10,
     "plot": 11,
     "cli": 12,

@@ -36,6 +36,7 @@ _WHERE = {
     "design": "api",
     "optimize": "api",
     "ik": "api",
+    "certify": "api",
     "open_dataset": "api",
     "SpherikinError": "errors",
     "SpecError": "errors",
@@ -45,8 +46,8 @@ _WHERE = {
 
 __all__ = [
     "AssemblyError", "InputError", "Mechanism", "PathAnalysis", "PoseAnalysis", "PoseSolution", "SpecError",
-    "SpherikinError", "__version__", "analyze", "builtin_names", "design", "ik", "load_mechanism", "map",
-    "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "optimize", "solve_pose", "sweep", "trace",
+    "SpherikinError", "__version__", "analyze", "builtin_names", "certify", "design", "ik", "load_mechanism",
+    "map", "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "optimize", "solve_pose", "sweep", "trace",
 ]
 
 

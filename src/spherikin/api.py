@@ -342,6 +342,53 @@ def ik(mech: Mechanism, rotation: Any = None, *, tt: Sequence[float] | None = No
                               axis=axis, method=method, tol=tol)
 
 
+def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
+            around: Mapping[str, float] | None = None, types: Sequence[str] = ("II",),
+            min_width: float | None = None, degrees: bool = False, held: Mapping[str, float] | None = None,
+            branch: int | None = None) -> Any:
+    """Certified singularity-free boxes of inputs (interval proofs, :mod:`spherikin.certify`).
+
+    Parameters
+    ----------
+    mech : Mechanism
+        One that closes one RRR dyad at a time (four-bar, slider-crank, 5R, six-bars).
+    inputs : mapping of str to (lo, hi), optional
+        The box to pave (offsets from the file's pose).
+    around : mapping of str to float, optional
+        Instead: the pose about which the largest certified free box is sought.
+    types : sequence of {"I", "II"}
+    min_width : float, optional
+        Boxes are split until no wider (default 0.5 degrees for a box, 0.01 about a pose).
+    degrees : bool
+        `inputs`, `around`, `held` and `min_width` are in degrees (default radians).
+    held : mapping of str to float, optional
+        The other inputs.
+    branch : int, optional
+        Closed-form assembly mode (default the file's).
+
+    Returns
+    -------
+    spherikin.certify.Certificate or spherikin.certify.Around
+        In degrees, as the command line (``as_dict()`` is ``spherikin certify --json``).
+    """
+    from .certify import certify as pave, certify_around
+
+    def deg(x: float) -> float:
+        return float(x) if degrees else math.degrees(float(x))
+
+    hold = {k: deg(v) for k, v in (held or {}).items()}
+    if (inputs is None) == (around is None):
+        raise InputError("give either input ranges or a pose to certify around", "inputs")
+    if around is not None:
+        width = 0.01 if min_width is None else deg(min_width)
+        return certify_around(mech, {k: deg(v) for k, v in around.items()}, types=types, min_width=width,
+                              held=hold, branch=branch)
+    assert inputs is not None
+    width = 0.5 if min_width is None else deg(min_width)
+    box = {k: tuple(deg(x) for x in v) for k, v in inputs.items()}
+    return pave(mech, box, types=types, min_width=width, held=hold, branch=branch)
+
+
 def open_dataset(path: str | os.PathLike[str]) -> Any:
     """Open a sweep, map or design file lazily (xarray with dask chunks).
 

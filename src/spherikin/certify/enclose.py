@@ -83,10 +83,10 @@ def check_certifiable(mech: Mechanism) -> DyadPlan:
     plan = dyad_plan(mech)
     if plan is None:
         raise InputError(f"certification needs a closed-form (dyad) mechanism; {label} cannot be closed one "
-                         "RRR dyad at a time", "mechanism")
+                         "RRR dyad at a time")
     if not is_square(mech):
         raise InputError(f"certification needs the spherical Gruebler count (a square [C; E]); {label} "
-                         "does not have it", "mechanism")
+                         "does not have it")
     return plan
 
 

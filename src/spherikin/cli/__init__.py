@@ -17,6 +17,7 @@ from rich.markup import escape
 
 from ..errors import AssemblyError, SpecWarning, SpherikinError
 from . import analyze as _analyze  # noqa: F401  (registers commands)
+from . import certify as _certify  # noqa: F401  (registers certify)
 from . import design_opt as _design_opt  # noqa: F401  (registers optimize)
 from . import new as _new  # noqa: F401  (registers new and its families)
 from . import plot as _plot  # noqa: F401  (registers plot, report)

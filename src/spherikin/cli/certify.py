@@ -1,0 +1,138 @@
+"""`spherikin certify`: parse, call :mod:`spherikin.certify`, print the paving or the radius."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from ..errors import InputError
+from ._app import (
+    MECH_HELP,
+    app,
+    check_input_angle,
+    console,
+    load,
+    parse_input_values,
+    print_json,
+    split_input,
+)
+
+_TYPES_HELP = "Which singularities to certify against: II, I or I,II."
+
+
+def _box(items: list[str] | None, inputs: tuple[str, ...]) -> dict[str, tuple[float, float]]:
+    """``NAME=LO:HI`` (degrees, offsets from the file's pose)."""
+    out: dict[str, tuple[float, float]] = {}
+    for item in items or []:
+        name, sep, value, absolute = split_input(item)
+        parts = value.split(":")
+        if not sep or not name or absolute or len(parts) != 2:
+            raise InputError(f"--input {item!r}: expected NAME=LO:HI in degrees (offsets from the file's pose), "
+                             f"e.g. {inputs[0]}=-180:180")
+        if name not in inputs:
+            raise InputError(f"--input {item!r}: {name!r} is not an input joint; inputs are {', '.join(inputs)}")
+        try:
+            lo, hi = (float(p) for p in parts)
+        except ValueError:
+            raise InputError(f"--input {item!r}: LO and HI must be numbers of degrees") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
+            raise InputError(f"--input {item!r}: expected finite LO < HI")
+        check_input_angle(item, max(abs(lo), abs(hi)))
+        if name in out:
+            raise InputError(f"--input {item!r}: input {name!r} given twice")
+        out[name] = (lo, hi)
+    return out
+
+
+def _fmt(point: dict[str, float] | None) -> str:
+    if point is None:
+        return "none found"
+    return ", ".join(f"{k}={v:.4f}" for k, v in point.items())
+
+
+@app.command("certify")
+def certify_command(
+    mech: Annotated[str, typer.Argument(help=MECH_HELP)],
+    input: Annotated[list[str] | None, typer.Option(
+        "--input", "-i", help="NAME=LO:HI (degrees, offsets from the file's pose): the box to certify; "
+        "one to three inputs.")] = None,
+    around: Annotated[str | None, typer.Option(
+        "--around", help="NAME=DEG[,NAME=DEG...]: find the largest certified free box (max-norm radius, "
+        "degrees) about this pose instead.")] = None,
+    hold: Annotated[list[str] | None, typer.Option(
+        "--hold", help="NAME=DEG: hold another input at this offset (default 0).")] = None,
+    types: Annotated[str, typer.Option("--types", help=_TYPES_HELP)] = "II",
+    min_width: Annotated[float | None, typer.Option(
+        "--min-width", help="Degrees: boxes are split until no wider (default 0.5; 0.01 with --around).")] = None,
+    branch: Annotated[int | None, typer.Option(
+        "--branch", help="Closed-form assembly mode (default: the file's, as `spherikin sweep`).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Also write the JSON to this file.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help=(
+        "Print one JSON object: verdict, inputs, types, min_width_deg, free, singular (box, witness), undecided, "
+        "unassembled, free_fraction, seconds; with --around: around, radius, witness, limit, seconds "
+        "(docs/json.md)."))] = False,
+) -> None:
+    """Prove a box of inputs free of type II (or type I) singularities on the file's
+    assembly branch, by interval arithmetic (Arb) over the closed-form dyads: the box is split
+    into free (proved), singular (with a witness pose the rank truth confirms), undecided
+    and unassembled boxes. Needs a mechanism that closes one RRR dyad at a time."""
+    from .. import certify as cz
+
+    mechanism = load(mech)
+    kinds = [t for t in types.split(",") if t.strip()]
+    held = parse_input_values(hold, mechanism, "--hold", in_degrees=True)
+    if (input is None) == (around is None):
+        raise InputError("give either --input NAME=LO:HI (a box) or --around NAME=DEG (a pose)")
+    if around is not None:
+        centre = parse_input_values([s.strip() for s in around.split(",") if s.strip()], mechanism, "--around",
+                                    in_degrees=True)
+        both = set(centre) & set(held)
+        if both:
+            raise InputError(f"--hold {min(both)!r}: input given in --around too")
+        result = cz.certify_around(mechanism, centre, types=kinds, min_width=0.01 if min_width is None else min_width,
+                                   held=held, branch=branch)
+        data = result.as_dict()
+        if out is not None:
+            out.write_text(_json_text(data))
+        if json_out:
+            print_json(data)
+            return
+        console.print(f"certified free radius about {escape(_fmt(result.centre))}: {result.radius:.4f} deg "
+                      f"(max-norm; bounded by {result.limit})", highlight=False)
+        console.print(f"nearest singular witness: {escape(_fmt(result.witness))}", highlight=False)
+        console.print(f"{result.seconds:.2f} s", highlight=False)
+        return
+    box = _box(input, mechanism.inputs)
+    both = set(box) & set(held)
+    if both:
+        raise InputError(f"--hold {min(both)!r}: input given in --input too")
+    cert = cz.certify(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
+                      branch=branch)
+    data = cert.as_dict()
+    if out is not None:
+        out.write_text(_json_text(data))
+    if json_out:
+        print_json(data)
+        return
+    span = ", ".join(f"{n}={lo:g}:{hi:g}" for n, (lo, hi) in zip(cert.names, cert.box))
+    console.print(f"{escape(span)} against type {'+'.join(cert.types)}: {cert.verdict}", highlight=False)
+    console.print(f"free {len(cert.free)} boxes ({100 * cert.free_fraction:.1f} % of the box), singular "
+                  f"{len(cert.singular)}, undecided {len(cert.undecided)}, unassembled {len(cert.unassembled)}",
+                  highlight=False)
+    for b, w in cert.singular[:10]:
+        console.print(f"  singular witness {escape(_fmt(w))}", highlight=False)
+    if len(cert.singular) > 10:
+        console.print(f"  ... and {len(cert.singular) - 10} more (--json lists them)", highlight=False)
+    console.print(f"{cert.seconds:.2f} s", highlight=False)
+
+
+def _json_text(data: dict[str, object]) -> str:
+    import json
+
+    from ._app import _clean
+
+    return json.dumps(_clean(data), indent=2, allow_nan=False) + "\n"
