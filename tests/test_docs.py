@@ -16,7 +16,14 @@ from typing import Any
 import pytest
 
 from spherikin.cli import main
-from spherikin.spec import DimensionsSpec, InputSpec, JointSpec, MechanismSpec, OutputSpec, builtin_names
+from spherikin.spec import (
+    DimensionsSpec,
+    InputSpec,
+    JointSpec,
+    MechanismSpec,
+    OutputSpec,
+    builtin_names,
+)
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 

@@ -9,6 +9,7 @@ projection of the positive shell, as the plane view), where great circles are st
 
 from __future__ import annotations
 
+import itertools
 import json
 from typing import Any
 
@@ -131,7 +132,7 @@ def coupler_figure(ds: Any) -> Figure:
     links = []
     for link in mech.links:
         idx = [j for j, joint in enumerate(mech.joints) if link in joint.links]
-        for a, b in zip(idx, idx[1:]):
+        for a, b in itertools.pairwise(idx):
             links.append(arc_points(axes[a], axes[b]))
     for arc in links:
         _sphere_curve(ax_s, arc, view, right, up, color="#9aa5b1", lw=1.4)
