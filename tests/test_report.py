@@ -410,3 +410,26 @@ def test_a_path_locates_the_singular_poses_as_poses_of_its_own():
         assert fs.located[k] and fs.values[0][k] == pytest.approx(s.values[0], abs=1e-12)
         assert fs.variables["type"][k] == 1
     assert len(fs.values[0]) == len(turns) + 2
+
+
+def test_the_map_draws_one_trace_per_curve_type_within_its_point_budget():
+    from dataclasses import replace
+
+    from spherikin.plot.report_figures import MAX_CURVE_POINTS, map_figure
+
+    (fs,) = report_frames(load_mechanism("5r"), step=math.radians(10), locate=False)
+    t = np.linspace(0, 1, 900)[:, None]
+    curves = tuple((kind, np.hstack([t + k, -t])) for k in range(40) for kind in ("I", "II"))
+    fig, marker = map_figure(replace(fs, curves=curves))
+    lines = [tr for tr in fig.data if tr.type == "scatter" and tr.mode == "lines"]
+    assert [tr.name for tr in lines] == ["type I curve", "type II curve"]
+    assert marker == len(fig.data) - 1 and fig.data[marker].name == "this pose"
+    for tr in lines:
+        pts = np.array([(x, y) for x, y in zip(tr.x, tr.y) if x is not None], dtype=float)
+        assert len(pts) <= MAX_CURVE_POINTS // 2 + 2 * 40
+        assert sum(x is None for x in tr.x) == 40  # every curve kept, apart
+        # the points drawn are points of the curves (degrees: x + y = k rad on curve k), their ends included
+        k = np.round(np.radians(pts[:, 0] + pts[:, 1]))
+        assert np.all((k >= 0) & (k < 40)) and np.allclose(pts[:, 0] + pts[:, 1], np.degrees(k), atol=2e-3)
+        ends = {(round(float(np.degrees(k)), 3), 0.0) for k in range(40)}
+        assert ends <= {(round(float(x), 3), round(float(y), 3)) for x, y in pts}

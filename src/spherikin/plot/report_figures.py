@@ -31,6 +31,8 @@ from .style import (
 #: The grey of the unassembled region (that of :data:`spherikin.plot.maps.UNASSEMBLED_GREY`,
 #: whose module would import matplotlib).
 UNASSEMBLED = "#bdbdbd"
+#: Most points of the curves drawn on the map (a curve keeps every k-th point beyond).
+MAX_CURVE_POINTS = 12000
 _AXIS = {"range": [-1.05, 1.05], "showbackground": False, "showgrid": False, "zeroline": False,
          "showticklabels": False, "showspikes": False, "title": {"text": ""}}
 
@@ -147,14 +149,19 @@ def map_figure(fs: FrameSet) -> tuple[go.Figure, int]:
                   "tickvals": [float((t - lo) / (hi - lo) * 254) for t in ticks if lo <= t <= hi],
                   "ticktext": [f"{t:g}" for t in ticks if lo <= t <= hi]},
         hovertemplate=f"{a} = %{{x}}°<br>{b} = %{{y}}°<extra>click: this pose</extra>"))
-    shown: set[str] = set()
-    for kind, pts in fs.curves:
-        d = np.degrees(pts)
-        fig.add_trace(go.Scatter(x=np.round(d[:, 0], 4), y=np.round(d[:, 1], 4), mode="lines",
-                                 line={"color": TYPE_COLORS.get(kind, "#000000"), "width": 2.5},
-                                 name=f"type {kind} curve", legendgroup=kind, showlegend=kind not in shown,
-                                 hovertemplate=f"type {kind} curve<extra></extra>"))
-        shown.add(kind)
+    total = sum(len(c) for _, c in fs.curves)
+    every = max(1, math.ceil(total / MAX_CURVE_POINTS))
+    for kind in dict.fromkeys(k for k, _ in fs.curves):
+        xs: list[float | None] = []
+        ys: list[float | None] = []
+        for _, pts in (c for c in fs.curves if c[0] == kind):
+            keep = np.unique(np.r_[np.arange(0, len(pts), every), len(pts) - 1])
+            d = np.round(np.degrees(pts[keep]), 3)
+            xs += d[:, 0].tolist() + [None]
+            ys += d[:, 1].tolist() + [None]
+        fig.add_trace(go.Scatter(x=xs, y=ys, mode="lines", line={"color": TYPE_COLORS.get(kind, "#000000"),
+                                                                 "width": 2.5},
+                                 name=f"type {kind} curve", hovertemplate=f"type {kind} curve<extra></extra>"))
     fig.add_trace(go.Scatter(x=[0.0], y=[0.0], mode="markers", name="this pose", hoverinfo="skip",
                              marker={"symbol": "circle-open", "size": 14, "color": "#d62728", "line": {"width": 3}}))
     fig.update_layout(
@@ -225,4 +232,4 @@ def sweep_figure(mech: Mechanism, sets: list[FrameSet]) -> tuple[go.Figure, list
     return fig, trace_sets, shape_sets
 
 
-__all__ = ["UNASSEMBLED", "map_figure", "sphere_figure", "sweep_figure"]
+__all__ = ["MAX_CURVE_POINTS", "UNASSEMBLED", "map_figure", "sphere_figure", "sweep_figure"]
