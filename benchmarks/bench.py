@@ -9,6 +9,8 @@ Run: ``python benchmarks/bench.py [--quick]``; writes ``benchmarks/RESULTS.md``.
   are not those of a continuation).
 * The 1000 x 1000 map of the 5R (:func:`spherikin.sweeps.run`): closed-form poses and the
   analysis of every grid point (the map's variables), then also the traced curves.
+* Single calls: the latency of one ``spherikin.analyze`` (and ``analyze_single_dof``)
+  from Python on the four-bar, the 5R and the 3-RRR, against the NumPy reference.
 * The per-pose baseline: a Python loop that solves each four-bar pose with SciPy
   (``scipy.optimize.fsolve`` on the loop closure, from the previous pose) and takes an
   SVD of its loop equations (null space -> ratio), against the batched pipeline doing
@@ -29,6 +31,7 @@ import platform
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import fsolve
@@ -134,6 +137,65 @@ def baseline(n: int) -> dict[str, float]:
     return {"n": n, "wall": wall, "cpu": cpu, "check": err}
 
 
+def bench_single_calls(number: int) -> list[dict[str, Any]]:
+    """Latency of one call: ``spherikin.analyze`` on one pose (compiled single-pose path)
+    and, for comparison, the NumPy reference (``analyze_pose(engine="numpy")``) on the same
+    pose. Best of 7 repeats of `number` calls, after a warm-up call."""
+    import timeit
+
+    import spherikin
+    from spherikin.analysis import analyze_pose, analyze_single_dof
+    from spherikin.position import solve_inputs
+
+    fb, r5, rr = (load_mechanism(n) for n in ("four-bar", "5r", "3-rrr"))
+    moved = solve_inputs(fb, {"A": 0.3})
+    cases = [
+        ("analyze(four-bar)", lambda: spherikin.analyze(fb), lambda: analyze_pose(fb, engine="numpy"), 100e-6),
+        ('analyze(four-bar, {"A": 0.3})', lambda: spherikin.analyze(fb, {"A": 0.3}),
+         lambda: analyze_pose(fb, solve_inputs(fb, {"A": 0.3}), engine="numpy"), 100e-6),
+        ("analyze_pose(four-bar, solved pose)", lambda: analyze_pose(fb, moved),
+         lambda: analyze_pose(fb, moved, engine="numpy"), None),
+        ("analyze_single_dof(four-bar)", lambda: analyze_single_dof(fb), None, None),
+        ("analyze(5r)", lambda: spherikin.analyze(r5), lambda: analyze_pose(r5, engine="numpy"), None),
+        ("analyze(3-rrr)", lambda: spherikin.analyze(rr), lambda: analyze_pose(rr, engine="numpy"), None),
+    ]
+    out = []
+    for name, fast, ref, target in cases:
+        row: dict[str, Any] = {"name": name, "target": target}
+        for key, fun in (("fast", fast), ("ref", ref)):
+            if fun is None:
+                continue
+            fun()
+            n = number if key == "fast" else max(1, number // 20)
+            row[key + "_wall"] = min(timeit.repeat(fun, number=n, repeat=7)) / n
+            row[key + "_cpu"] = min(timeit.repeat(fun, number=n, repeat=7, timer=time.process_time)) / n
+        out.append(row)
+    return out
+
+
+def single_call_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The table of :func:`bench_single_calls`."""
+    lines = [
+        "## Single calls",
+        "",
+        "One pose per call from Python (best of 7 repeats, after a warm-up call); the reference is",
+        "the NumPy path (`analyze_pose(..., engine=\"numpy\")`, with the continuation for inputs).",
+        "",
+        "| call | wall time | CPU time | calls/s (wall) | NumPy reference (wall) | speed-up | target | verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        fw, fc = r["fast_wall"], r["fast_cpu"]
+        ref = f"{r['ref_wall'] * 1e6:,.0f} us" if "ref_wall" in r else ""
+        up = f"{r['ref_wall'] / fw:,.0f} x" if "ref_wall" in r else ""
+        target = r["target"]
+        goal = f"< {target * 1e6:.0f} us" if target else ""
+        ok = verdict(fw, target, higher=False) if target else ""
+        lines.append(f"| `{r['name']}` | {fw * 1e6:,.1f} us | {fc * 1e6:,.1f} us | {1 / fw:,.0f} | {ref} | {up} | "
+                     f"{goal} | {ok} |")
+    return lines + [""]
+
+
 def machine() -> str:
     def sh(cmd: list[str]) -> str:
         try:
@@ -164,6 +226,7 @@ def main() -> None:
     rr = bench_3rrr(n3)
     mp = bench_map(side)
     bl = baseline(nb)
+    single = bench_single_calls(200 if args.quick else 2000)
     rate_wall, rate_cpu = fb["n"] / fb["wall"], fb["n"] / fb["cpu"]
     pipeline_wall = fb["n"] / (fb["wall"] + fb["poses_wall"])
     base_rate = bl["n"] / bl["wall"]
@@ -208,6 +271,7 @@ def main() -> None:
         "",
         f"The baseline's ratios agree with the batched ones to {bl['check']:.1e}.",
         "",
+        *single_call_lines(single),
     ]
     notes = (HERE / "NOTES.md").read_text() if (HERE / "NOTES.md").exists() else ""
     (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + notes)

@@ -240,6 +240,14 @@ def test_jacobi_svd_against_lapack(shape: tuple[int, int]) -> None:
 
 
 def test_posing_directly_equals_with_axes() -> None:
+    from dataclasses import fields
+
+    from spherikin.model import Joint, Mechanism
+
+    # posed() rebuilds these fields one by one: a new field must be added there too
+    assert [f.name for f in fields(Mechanism)] == ["name", "frame", "links", "joints", "inputs", "output",
+                                                   "description"]
+    assert [f.name for f in fields(Joint)] == ["name", "type", "links", "axis", "at"]
     rng = np.random.default_rng(8)
     for name in builtin_names():
         mech = load_mechanism(name)

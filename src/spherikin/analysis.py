@@ -15,6 +15,7 @@ of one pose, each step computed once and passed on:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -170,7 +171,11 @@ def check_tol(tol: float) -> float:
     ------
     InputError
     """
-    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and tol > 0):
+    try:
+        good = isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0
+    except OverflowError:  # an int beyond the floats
+        good = False
+    if not good:
         raise InputError(f"expected a positive number, got {tol}", "tol")
     return float(tol)
 
@@ -252,11 +257,11 @@ def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> P
     sp = single_pose.single_plan(mech)
     plan = sp.plan
     if axes is None:
-        posed, raw = mech, np.ascontiguousarray(mech.axes)
+        posed, raw = mech, sp.file_axes
         ax = raw
     else:
         posed = single_pose.posed(mech, axes)
-        raw = np.ascontiguousarray(axes, dtype=float)
+        raw = np.array(axes, dtype=float, order="C")  # writable: one signature of the kernels
         ax = posed.axes
     absolute, offset, extra = single_pose.angles_of(sp, raw)
     psi = None if sp.angles[4] < 0 else np.asarray(extra[0])
@@ -279,7 +284,7 @@ def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> P
         return PoseAnalysis(posed, dof, inst, poles, None, None, sing, () if len(mech.inputs) > 1 else None,
                             grashof, angles)
     if len(mech.inputs) == 1:
-        rel = _compiled_relation(sp.whole, res[5], mech.inputs[0], tol)
+        rel = _compiled_relation(sp.whole, res[5], mech.inputs[0], tol, out)
         return PoseAnalysis(posed, dof, inst, poles, rel.ratio, rel, rel.singularity, grashof=grashof, angles=angles)
     results, sub_poles, subs = [], [], []
     for t in sp.subs:
@@ -294,11 +299,12 @@ def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> P
     return PoseAnalysis(posed, dof, inst, poles, None, None, multi.singularity, subs_out, angles=angles)
 
 
-def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: float) -> SingleDofResult:
-    """The SingleDofResult of a kernel's result vector."""
-    v = res.tolist()
+def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: float,
+                       v: list[float] | None = None) -> SingleDofResult:
+    """The SingleDofResult of a kernel's result vector (`v`: it as a list, where the caller has it)."""
+    v = res.tolist() if v is None else v
     sub = tables.sub
-    poles = {name: res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
+    poles = {name: None if math.isnan(v[3 * t]) else res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
     o = single_pose
     return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,
                           sub.same_reference, v[o.UNDETERMINED] == 1.0, poles,
@@ -367,7 +373,7 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
 # ---------------------------------------------------------------------- typed results
 def _f(x: Any) -> float | None:
     x = float(x)
-    return x if np.isfinite(x) else None
+    return x if math.isfinite(x) else None
 
 
 def _vec(x: FloatArray) -> FloatArray | None:
@@ -405,15 +411,15 @@ def single_dof_result(k: SubArrays, input_joint: str, tol: float = TOL) -> Singl
     """The result value of one pose from a :func:`single_dof_kernel` output (batch shape ())."""
     values = [float(k.measures[name]) for name in CONDITIONS_1DOF] + [float(k.rank_I), float(k.rank_II)]
     return _single_result(input_joint, values, int(k.type), int(k.paper_type), k.applicable, k.same_reference,
-                          bool(k.undetermined), {name: k.pole(name) for name in RELATION_POLES},
+                          bool(k.undetermined), {name: _vec(k.pole(name)) for name in RELATION_POLES},
                           (k.ratio, k.ratio_poles, k.ratio_velocity, k.a, k.b), tol)
 
 
 def _single_result(input_joint: str, values: Sequence[float], truth_code: int, paper_code: int, applicable: bool,
-                   same_reference: bool, undetermined: bool, poles: Mapping[str, FloatArray],
+                   same_reference: bool, undetermined: bool, poles: dict[str, FloatArray | None],
                    numbers: Sequence[Any], tol: float) -> SingleDofResult:
     """The result value from the measures 8a..9b, rank_I, rank_II (`values`), the type codes,
-    the six poles and (ratio, ratio_poles, ratio_velocity, a, b)."""
+    the six poles (None where not determined) and (ratio, ratio_poles, ratio_velocity, a, b)."""
     measures = dict(zip(CONDITIONS_1DOF, values))
     measures["rank_I"] = values[4]
     measures["rank_II"] = values[5]
@@ -427,8 +433,7 @@ def _single_result(input_joint: str, values: Sequence[float], truth_code: int, p
         sing = Singularity(truth, conditions, measures, paper,
                            _note(same_reference, undetermined, conditions, truth, paper))
     ratio, ratio_poles, ratio_velocity, a, b = (_f(x) for x in numbers)
-    return SingleDofResult(input_joint, ratio, ratio_poles, ratio_velocity, a, b,
-                           {name: _vec(p) for name, p in poles.items()}, sing)
+    return SingleDofResult(input_joint, ratio, ratio_poles, ratio_velocity, a, b, poles, sing)
 
 
 def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_joint: str | None = None,
@@ -460,7 +465,7 @@ def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_jo
     input_joint = input_joint or mech.inputs[0]
     if single_pose.available() and axes.shape == (len(mech.joints), 3) and input_joint in mech.joint_index:
         tables = single_pose.single_dof_tables(mech, _sub_of(mech, input_joint, tuple(locked)))
-        out = single_pose.run(tables, np.ascontiguousarray(axes), tol)[5]
+        out = single_pose.run(tables, np.array(axes, dtype=float, order="C"), tol)[5]
         if not out[single_pose.FALLBACK]:  # NaN axes give NaN results and fall back too
             return _compiled_relation(tables, out, input_joint, tol)
     return single_dof_result(single_dof_kernel(mech, axes, input_joint, tuple(locked), tol), input_joint, tol)

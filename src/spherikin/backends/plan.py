@@ -126,6 +126,12 @@ def analysis_plan(mech: Mechanism) -> AnalysisPlan:
     >>> analysis_plan(load_mechanism("5r")) is plan
     True
     """
+    return _plan_of(mech)
+
+
+@lru_cache(maxsize=256)
+def _plan_of(mech: Mechanism) -> AnalysisPlan:
+    """The plan by the mechanism's value (one hash), shared through its skeleton."""
     return _build(_skeleton(mech))
 
 

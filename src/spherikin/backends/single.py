@@ -123,6 +123,8 @@ class SinglePlan:
     transmission : tuple of (str, int)
     four_bar_links : tuple of 4 str or None
         The links of a spherical four-bar, in the order of its arcs (its Grashof class).
+    file_axes : ndarray, shape (J, 3)
+        The file's pose (C-contiguous; never written).
     """
 
     plan: AnalysisPlan
@@ -132,6 +134,7 @@ class SinglePlan:
     joints: tuple[str, ...]
     transmission: tuple[tuple[str, int], ...]
     four_bar_links: tuple[str, str, str, str] | None
+    file_axes: FloatArray
 
 
 def available() -> bool:
@@ -211,7 +214,7 @@ def single_plan(mech: Mechanism) -> SinglePlan:
     angles = (ref0, ref1, fixed0, at_file, ap.output_joint, ap.output_sign, four)
     names = tuple(j.name for j in mech.joints)
     return SinglePlan(plan, whole, subs, angles, names, tuple((names[j], j) for j in ap.transmission),
-                      None if roles is None else roles.links)
+                      None if roles is None else roles.links, np.ascontiguousarray(mech.axes))
 
 
 @lru_cache(maxsize=256)
@@ -230,6 +233,7 @@ def run(tables: SubTables, axes: FloatArray, tol: float) -> tuple[Any, ...]:
 def poles_of(tables: SubTables, res: tuple[Any, ...]) -> tuple[Pole, ...]:
     """The poles of :func:`~spherikin.kinematics.poles.instant_poles` from a kernel result."""
     geo, _, vel, vflag, disc, _, shell = res
+    flags, discs = vflag.tolist(), disc.tolist()
     out: list[Pole] = []
     for entry in tables.listing:
         kind = entry[0]
@@ -237,19 +241,19 @@ def poles_of(tables: SubTables, res: tuple[Any, ...]) -> tuple[Pole, ...]:
             out.append(entry[1])
         elif kind == JOINT:
             p = shell[entry[2]]
-            out.append(Pole(entry[1], p, True, True, "joint", kennedy=p))
+            out.append(Pole(entry[1], p, True, True, "joint", p))
         else:
             _, names, primary, t, ca, cb = entry
             g = geo[ca, cb]
             g_point = None if math.isnan(g[0]) else g
-            flag = vflag[t]
+            flag = flags[t]
             if flag == FREE:
-                out.append(Pole(names, None, primary, False, "none", kennedy=g_point))
+                out.append(Pole(names, None, primary, False, "none", g_point))
             elif g_point is not None:
                 if flag == VELOCITY:
-                    out.append(Pole(names, g_point, primary, True, "kennedy", g_point, vel[t], float(disc[t])))
+                    out.append(Pole(names, g_point, primary, True, "kennedy", g_point, vel[t], discs[t]))
                 else:
-                    out.append(Pole(names, g_point, primary, True, "kennedy", g_point, None, None))
+                    out.append(Pole(names, g_point, primary, True, "kennedy", g_point))
             elif flag == VELOCITY:
                 out.append(Pole(names, vel[t], primary, True, "velocity", None, vel[t]))
             else:
@@ -274,8 +278,9 @@ def posed(mech: Mechanism, axes: Any) -> Mechanism:
         if not (math.isfinite(row[0]) and math.isfinite(row[1]) and math.isfinite(row[2])) \
                 or math.hypot(*row) <= 1e-12:
             return mech.with_axes(axes)  # raises, naming the axis
-        joints.append(Joint(j.name, j.type, j.links, unit_tuple(row), None))
-    return Mechanism(mech.name, mech.frame, mech.links, tuple(joints), mech.inputs, mech.output, mech.description)
+        joints.append(Joint(name=j.name, type=j.type, links=j.links, axis=unit_tuple(row), at=None))
+    return Mechanism(name=mech.name, frame=mech.frame, links=mech.links, joints=tuple(joints), inputs=mech.inputs,
+                     output=mech.output, description=mech.description)
 
 
 def _sine(p: list[float], q: list[float]) -> float:

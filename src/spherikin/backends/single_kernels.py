@@ -117,6 +117,9 @@ def _top_left(a: Any) -> tuple[float, float, float, float, float]:  # pragma: no
     """Of a (3, d) matrix: the two largest singular values (0 where d < 2) and the left
     singular vector of the largest (any sense)."""
     n = a.shape[1]
+    if n == 1:  # no rotation: what _svd gives, without its set-up
+        s0 = _norm3(a[0, 0], a[1, 0], a[2, 0])
+        return s0, 0.0, a[0, 0] / s0, a[1, 0] / s0, a[2, 0] / s0
     s, v, _ = _svd(a, True)
     x = np.zeros(3)
     for r in range(3):

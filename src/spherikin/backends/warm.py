@@ -1,9 +1,9 @@
 """Fill numba's on-disk cache ahead of time, so that no command waits for a compilation.
 
 The compiled kernels (:mod:`spherikin.backends.compiled`,
-:mod:`spherikin.backends.closed_form`) are compiled on their first call, which takes
-tens of seconds; numba keeps them in its cache, from which every later process loads
-them in a fraction of a second. :func:`warm` calls each kernel once on the paths the
+:mod:`spherikin.backends.closed_form`, :mod:`spherikin.backends.single`) are compiled on
+their first call, which takes tens of seconds; numba keeps them in its cache, from which
+every later process loads them in a fraction of a second. :func:`warm` calls each kernel once on the paths the
 library takes (one pose on one thread, a batch in parallel), which compiles what the
 cache lacks and only loads the rest; ``spherikin warm`` (run by ``make install``) calls it.
 
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..tolerances import TOL
-from . import closed_form, compiled
+from . import closed_form, compiled, single, single_kernels, single_solve
 from .jit import HAVE_NUMBA, SERIAL_BELOW
 
 #: What :func:`warm` can fill: the closed-form poses and the analysis.
@@ -32,6 +32,9 @@ COMPILE_SECONDS = {
     closed_form._closed_form_kernel: 5.0,
     compiled._analyze_block: 20.0,
     compiled._analysis_kernel: 35.0,
+    single_kernels._angle_kernel: 3.0,
+    single_kernels._pole_kernel: 25.0,
+    single_solve._solve_kernel: 8.0,
 }
 #: The estimate for a kernel not listed in :data:`COMPILE_SECONDS`.
 DEFAULT_SECONDS = 10.0
@@ -74,6 +77,10 @@ def warm(parts: tuple[str, ...] = PARTS) -> float:
             closed_form.closed_form_poses(mech, np.zeros((n, len(mech.inputs))), closed_form.file_mode(mech) or 0)
         if "analysis" in parts:
             compiled.analysis_kernel(mech, np.repeat(mech.axes[None], n, axis=0), TOL)
+    if "analysis" in parts:  # one pose (analysis.analyze_pose) and its solve
+        plan = single.single_plan(mech)
+        single.run(plan.whole, plan.file_axes, TOL)
+        single_solve.solve(mech, {mech.inputs[0]: 0.1})
     return time.perf_counter() - start
 
 
