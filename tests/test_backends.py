@@ -118,6 +118,19 @@ def test_compiled_scalar_helpers_equal_their_numpy_twins() -> None:
         n = _triple_normal(p, q, r)
         assert jit.sine3(p, q) == pytest.approx(float(_sine(p, q)), abs=1e-15)
         assert jit.ssine(p, q, n) == pytest.approx(float(_signed_sine(p, q, n)), abs=1e-15)
+    # the select forms of the same formulas that the kernel's pose loops use
+    from spherikin.backends import lanes
+
+    for p in np.concatenate([points, special]):
+        assert lanes.lane_sign(*p) == geometry.positive_shell_sign(p)
+    for p, q, r in points.reshape(-1, 3, 3):
+        near = geometry.normalize(p + 1e-15 * q)
+        for a, b, c in ((p, q, r), (p, near, r), (p, p, p)):
+            np.testing.assert_allclose(lanes.lane_normal(*a, *b, *c), _triple_normal(a, b, c), rtol=0, atol=1e-15)
+        n = _triple_normal(p, q, r)
+        assert lanes.lane_sine(*p, *q) == pytest.approx(float(_sine(p, q)), abs=1e-15)
+        assert lanes.lane_ssine(*p, *q, *n) == pytest.approx(float(_signed_sine(p, q, n)), abs=1e-15)
+    assert lanes.lane_sine(np.nan, 0.0, 1.0, 1.0, 0.0, 0.0) == 0.0
     for axis, angle in zip(points[:50], rng.uniform(-4, 4, 50)):
         out = np.empty((3, 3))
         _rodrigues(*axis, angle, out)
