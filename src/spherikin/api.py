@@ -371,7 +371,8 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
     spherikin.certify.Certificate or spherikin.certify.Around
         In degrees, as the command line (``as_dict()`` is ``spherikin certify --json``).
     """
-    from .certify import certify as pave, certify_around
+    from .certify import certify as pave
+    from .certify import certify_around
 
     def deg(x: float) -> float:
         return float(x) if degrees else math.degrees(float(x))

@@ -91,7 +91,7 @@ class Dual:
     def __pow__(self, k: int) -> Dual:
         if k != 2:
             raise ValueError("only squares")
-        return self._new(self.v ** 2, [2 * self.v * a for a in self.g], self.c ** 2)
+        return self._new(self.v * self.v, [2 * self.v * a for a in self.g], self.c * self.c)
 
     def sqrt(self) -> Dual:
         r = self.v.sqrt()

@@ -91,6 +91,11 @@ def check_certifiable(mech: Mechanism) -> DyadPlan:
 
 
 # ---------------------------------------------------------------- Arb vectors and matrices
+def _sq(x: Any) -> Any:
+    """x * x (Arb's power of a ball that holds zero is not finite)."""
+    return x * x
+
+
 def _dot(u: Vec, v: Vec) -> Ball:
     return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
@@ -100,7 +105,7 @@ def _cross(u: Vec, v: Vec) -> Vec:
 
 
 def _norm(u: Vec) -> Ball:
-    return (u[0] ** 2 + u[1] ** 2 + u[2] ** 2).sqrt()
+    return (_sq(u[0]) + _sq(u[1]) + _sq(u[2])).sqrt()
 
 
 def _scale(u: Vec, s: Ball) -> Vec:
@@ -149,7 +154,7 @@ def _frame(p: Vec, m: Vec, d: Ball) -> Mat:
     recomputing them keeps the enclosure narrow (the dependency of interval arithmetic).
     """
     e2 = [m[i] - d * p[i] for i in range(3)]
-    e2 = [tight(x) for x in _scale(e2, 1 / (1 - d ** 2).sqrt())]
+    e2 = [tight(x) for x in _scale(e2, 1 / (1 - _sq(d)).sqrt())]
     e3 = [tight(x) for x in _cross(p, e2)]
     return [[p[r], e2[r], e3[r]] for r in range(3)]
 
@@ -240,12 +245,12 @@ def enclose_axes(mech: Mechanism, plan: DyadPlan, inputs: Sequence[Any],
         my = _matvec(rel[side(d.m, d.y)], a[d.m])
         cp, cq = tight(_dot(px, mx)), tight(_dot(qy, my))
         g = tight(_dot(p, q))
-        den = tight(1 - g ** 2)
+        den = tight(1 - _sq(g))
         if not den > 0:
             return "mixed", None  # p and q may be parallel somewhere in the box
         ca = tight((cp - cq * g) / den)
         cb = tight((cq - cp * g) / den)
-        disc = tight(1 - ca ** 2 - cb ** 2 - 2 * ca * cb * g)
+        disc = tight(1 - _sq(ca) - _sq(cb) - 2 * ca * cb * g)
         if disc < 0:
             return "no", None
         if not disc > 0:
@@ -293,7 +298,7 @@ def _measures(mech: Mechanism, axes: list[Vec], kinds: Sequence[str]) -> tuple[B
             w_cols.append([sum((omega[comp][j] * x[j] for j in range(n_j)), _flint().arb(0)) for comp in range(3)])
         n = len(w_cols)
         if n == 1:
-            f_i = w_cols[0][0] ** 2 + w_cols[0][1] ** 2 + w_cols[0][2] ** 2
+            f_i = _sq(w_cols[0][0]) + _sq(w_cols[0][1]) + _sq(w_cols[0][2])
         else:
             f_i = _det([[_dot(w_cols[r], w_cols[s]) for s in range(n)] for r in range(n)])
     return f_i, f_ii
