@@ -208,3 +208,34 @@ def test_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert main([*argv[:-3], "--json"]) == 2  # the file exists: --force to overwrite
     assert main(["optimize", "four-bar", "--dim", "crank=10:40", "--objective", "speed", "--out",
                  str(tmp_path / "x.yaml")]) == 2
+
+
+def gosselin_angeles_condition(path: Path) -> float:
+    """The condition number of a 3-RRR's J = A^-1 B at the file's pose, from the axes:
+    A omega = B thetadot with rows (w_i x v_i) of A and B = diag((u_i x w_i) . v_i), u_i the
+    base axis, w_i the middle axis and v_i the platform axis of leg i."""
+    mech = load_file(path)
+    ax = {j.name: np.array(j.axis) for j in mech.joints}
+    a = np.array([np.cross(ax[f"B{i}"], ax[f"C{i}"]) for i in (1, 2, 3)])
+    b = np.diag([np.dot(np.cross(ax[f"A{i}"], ax[f"B{i}"]), ax[f"C{i}"]) for i in (1, 2, 3)])
+    return float(np.linalg.cond(np.linalg.solve(a, b)))
+
+
+def test_conditioning_reaches_the_agile_eye(tmp_path: Path) -> None:
+    # the Agile Eye's cones, twist and working mode held; its 90-degree arcs inside the box
+    prob = do.problem("3-rrr", ["proximal=60:120", "distal=60:120"], ["platform_twist=-120", "branch=-1"],
+                      "conditioning")
+    result = do.optimize(prob, seed=0, maxiter=40, popsize=8, scheduler="inline")
+    s = result.summary()
+    out = tmp_path / "eye.yaml"
+    out.write_text(do.best_file(prob, result), encoding="utf-8")
+    kappa = gosselin_angeles_condition(out)
+    assert kappa == pytest.approx(1.0 / s["objective"], rel=1e-9)
+    # the Agile Eye itself is isotropic at home (orthogonal axes), and the optimum as well
+    from spherikin import families
+
+    eye = tmp_path / "agile.yaml"
+    eye.write_text(families.dump_text(families.agile_eye()), encoding="utf-8")
+    assert gosselin_angeles_condition(eye) == pytest.approx(1.0, abs=1e-12)
+    assert kappa == pytest.approx(1.0, abs=1e-6)
+    assert abs(s["best"]["proximal"] - 90.0) < 0.5

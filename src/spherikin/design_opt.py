@@ -9,7 +9,9 @@ The objective is maximised:
   smallest over the inputs where there are several; 360 for a full turn);
 - ``widest_free``: the widest singularity-free interval (likewise);
 - ``min_transmission``: the smallest distance of the output link's transmission angles
-  from a dead centre over the swept range (degrees, 90 best).
+  from a dead centre over the swept range (degrees, 90 best);
+- ``conditioning``: 1 / the condition number of the output Jacobian at the design's file
+  pose (1 isotropic: the Agile Eye at home); with no constraint no input is swept.
 
 A constraint ``full_turn`` asks every input to turn 360 degrees with no type II pose.
 
@@ -38,7 +40,7 @@ from .errors import InputError
 from .sweeps import runner
 from .tolerances import TOL
 
-OBJECTIVES = ("widest_free_ii", "widest_free", "min_transmission")
+OBJECTIVES = ("widest_free_ii", "widest_free", "min_transmission", "conditioning")
 CONSTRAINTS = ("full_turn",)
 #: The scores of an infeasible design (minus its objective) and of one that does not assemble.
 INFEASIBLE = 1000.0
@@ -100,6 +102,8 @@ def problem(family: str, dims: Sequence[str] | Mapping[str, Sequence[float]], fi
     # a grid of the two ends of each bound: family_spec checks the names and finds a mechanism
     grid = [f"{n}={lo}:{hi}:{hi - lo}" for n, lo, hi in bounds]  # type: ignore[misc]
     spec, _ = dd.family_spec(fam, grid, fixed, inputs, tol)
+    if objective == "conditioning" and not constraints and not inputs:  # nothing needs a sweep
+        spec = dd.FamilySpec(spec.family, spec.dims, spec.fixed, (), spec.tol)
     return Problem(spec, objective, tuple(dict.fromkeys(constraints)))
 
 
@@ -110,6 +114,8 @@ def objective_value(prob: Problem, row: Mapping[str, Any]) -> tuple[float, bool]
     names = [a.name for a in prob.spec.inputs]
     if prob.objective == "min_transmission":
         v = float(row["min_transmission"])
+    elif prob.objective == "conditioning":
+        v = float(row["inverse_condition"])
     else:
         v = min(float(row[f"{prob.objective}_{n}"]) for n in names)
     feasible = all(row[f"full_turn_{n}"] for n in names) if "full_turn" in prob.constraints else True
@@ -268,6 +274,8 @@ def history_dataset(prob: Problem, result: Result) -> Any:
         [[bool(r.get(f"full_turn_{x}", False)) for x in inputs] for r in result.rows], bool).reshape(n, len(inputs)))
     data["min_transmission"] = ("evaluation", np.array([r.get("min_transmission", math.nan) for r in result.rows],
                                                        float), {"units": "deg"})
+    data["inverse_condition"] = ("evaluation", np.array([r.get("inverse_condition", math.nan) for r in result.rows],
+                                                        float))
     ds = xr.Dataset(data, coords={"evaluation": np.arange(n), "input": np.array(inputs, dtype=str)})
     ds.attrs.update({"title": f"spherikin optimize of the {prob.family} family", "kind": "optimize",
                      "family": prob.family, "objective": prob.objective, "constraints": ",".join(prob.constraints),

@@ -94,7 +94,7 @@ def optimize_command(
     set_: Annotated[list[str] | None, typer.Option(
         "--set", help="NAME=DEG: hold a dimension at a value (signs such as branch: +1 or -1).")] = None,
     objective: Annotated[str, typer.Option(
-        help="What to maximise: widest_free_ii, widest_free or min_transmission.")] = "widest_free_ii",
+        help="What to maximise: widest_free_ii, widest_free, min_transmission or conditioning (1 / the condition number of the output Jacobian at the file pose).")] = "widest_free_ii",
     constraint: Annotated[list[str] | None, typer.Option(
         help="A constraint the design must meet: full_turn (every input turns 360 degrees without type II).")] = None,
     input: Annotated[list[str] | None, typer.Option(
