@@ -140,14 +140,13 @@ def map_figure(fs: FrameSet) -> tuple[go.Figure, int]:
     top = 254 / 255
     scale = [[top * k / (len(viridis) - 1), c] for k, c in enumerate(viridis)] + \
         [[(254.5 / 255), UNASSEMBLED], [1.0, UNASSEMBLED]]
-    ticks = np.arange(math.ceil(lo), math.floor(hi) + 1, dtype=float)
-    if len(ticks) < 2:
-        ticks = np.round(np.linspace(lo, hi, 4), 1)
+    spacing = next((d for d in (0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 5.0) if (hi - lo) / d <= 6), 10.0)
+    ticks = spacing * np.arange(math.ceil(lo / spacing - 1e-9), math.floor(hi / spacing + 1e-9) + 1)
     fig = go.Figure(go.Heatmap(
         x=x, y=y, z=levels.T, zmin=0, zmax=255, colorscale=scale, name="smallest measure",
         colorbar={"title": {"text": "log10 smallest measure", "side": "right"}, "thickness": 12,
                   "tickvals": [float((t - lo) / (hi - lo) * 254) for t in ticks if lo <= t <= hi],
-                  "ticktext": [f"{t:g}" for t in ticks if lo <= t <= hi]},
+                  "ticktext": [f"{t:.2f}".rstrip("0").rstrip(".") for t in ticks if lo <= t <= hi]},
         hovertemplate=f"{a} = %{{x}}°<br>{b} = %{{y}}°<extra>click: this pose</extra>"))
     total = sum(len(c) for _, c in fs.curves)
     every = max(1, math.ceil(total / MAX_CURVE_POINTS))
