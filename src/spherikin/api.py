@@ -371,23 +371,10 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
     spherikin.certify.Certificate or spherikin.certify.Around
         In degrees, as the command line (``as_dict()`` is ``spherikin certify --json``).
     """
-    from .certify import certify as pave
-    from .certify import certify_around
+    from .certify.pave import certify_any
 
-    def deg(x: float) -> float:
-        return float(x) if degrees else math.degrees(float(x))
-
-    hold = {k: deg(v) for k, v in (held or {}).items()}
-    if (inputs is None) == (around is None):
-        raise InputError("give either input ranges or a pose to certify around", "inputs")
-    if around is not None:
-        width = 0.01 if min_width is None else deg(min_width)
-        return certify_around(mech, {k: deg(v) for k, v in around.items()}, types=types, min_width=width,
-                              held=hold, branch=branch)
-    assert inputs is not None
-    width = 0.5 if min_width is None else deg(min_width)
-    box = {k: tuple(deg(x) for x in v) for k, v in inputs.items()}
-    return pave(mech, box, types=types, min_width=width, held=hold, branch=branch)
+    return certify_any(mech, inputs, around=around, types=types, min_width=min_width, degrees=degrees,
+                       held=held, branch=branch)
 
 
 def open_dataset(path: str | os.PathLike[str]) -> Any:

@@ -10,8 +10,33 @@ slider-crank, 5R and the six-bars) with the spherical Gruebler count.
 
 from __future__ import annotations
 
-from .enclose import Enclosure, check_certifiable, enclose
-from .pave import TYPES, Around, Certificate, certify, certify_around, check_types
+import sys
+import types
+from typing import Any
 
-__all__ = ["TYPES", "Around", "Certificate", "Enclosure", "certify", "certify_around", "check_certifiable",
-           "check_types", "enclose"]
+from .enclose import Enclosure, check_certifiable, enclose
+from .pave import TYPES, Around, Certificate, certify, certify_any, certify_around, check_types
+
+
+class _CallableModule(types.ModuleType):
+    """This package, callable as :func:`spherikin.certify` (once imported, the package is
+    the attribute ``spherikin.certify``, so it must answer the call itself)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Certificate | Around:
+        return certify_any(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
+
+__all__ = [
+    "TYPES",
+    "Around",
+    "Certificate",
+    "Enclosure",
+    "certify",
+    "certify_any",
+    "certify_around",
+    "check_certifiable",
+    "check_types",
+    "enclose",
+]

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -419,4 +420,26 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
                   kinds, width, time.perf_counter() - start)
 
 
-__all__ = ["TYPES", "Around", "Certificate", "certify", "certify_around", "check_types"]
+def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
+                around: Mapping[str, float] | None = None, types: Sequence[str] = ("II",),
+                min_width: float | None = None, degrees: bool = False, held: Mapping[str, float] | None = None,
+                branch: int | None = None) -> Certificate | Around:
+    """:func:`spherikin.certify`: a box (`inputs`) or a pose (`around`), radians unless `degrees`."""
+
+    def deg(x: float) -> float:
+        return float(x) if degrees else math.degrees(float(x))
+
+    hold = {k: deg(v) for k, v in (held or {}).items()}
+    if (inputs is None) == (around is None):
+        raise InputError("give either input ranges or a pose to certify around", "inputs")
+    if around is not None:
+        width = 0.01 if min_width is None else deg(min_width)
+        return certify_around(mech, {k: deg(v) for k, v in around.items()}, types=types, min_width=width,
+                              held=hold, branch=branch)
+    assert inputs is not None
+    width = 0.5 if min_width is None else deg(min_width)
+    box = {k: tuple(deg(x) for x in v) for k, v in inputs.items()}
+    return certify(mech, box, types=types, min_width=width, held=hold, branch=branch)
+
+
+__all__ = ["TYPES", "Around", "Certificate", "certify", "certify_any", "certify_around", "check_types"]
