@@ -239,3 +239,19 @@ def test_conditioning_reaches_the_agile_eye(tmp_path: Path) -> None:
     assert gosselin_angeles_condition(eye) == pytest.approx(1.0, abs=1e-12)
     assert kappa == pytest.approx(1.0, abs=1e-6)
     assert abs(s["best"]["proximal"] - 90.0) < 0.5
+
+
+def test_the_history_figure_draws_the_best_so_far(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from spherikin.plot import dataset_figure
+
+    prob = _box("min_transmission", ("full_turn",))
+    result = do.optimize(prob, seed=2, maxiter=2, popsize=3, scheduler="inline")
+    ds = do.history_dataset(prob, result)
+    fig = dataset_figure(ds)
+    ax = fig.axes[0]
+    (line,) = [ln for ln in ax.get_lines() if ln.get_label() == "best so far"]
+    y = np.asarray(line.get_ydata(), float)
+    assert np.all(np.diff(y) >= 0)
+    assert y[-1] == pytest.approx(-min(result.scores))  # the optimum, feasible: minus its score
+    assert ax.get_ylabel() == "min_transmission (degrees)"

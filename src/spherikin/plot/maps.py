@@ -389,8 +389,13 @@ def _shade_unassembled(ax, x: np.ndarray, assembled: np.ndarray) -> None:  # typ
 def dataset_figure(ds: Any, measure: str | None = None) -> Figure:
     """:func:`map_figure` for a 2-D dataset, :func:`sweep_figure` for a 1-D one, and
     :func:`~spherikin.plot.design_view.design_figure` for a dataset of ``spherikin design``."""
+    from .convergence import convergence_figure, is_history
     from .design_view import design_figure, is_design
 
+    if is_history(ds):  # spherikin optimize --history
+        if measure is not None:
+            raise InputError("an optimisation history has no measures to choose from", "measure", value=measure)
+        return convergence_figure(ds)
     if is_design(ds):
         if measure is not None:
             raise InputError("a design dataset has no measures to choose from", "measure", value=measure)
