@@ -131,7 +131,7 @@ def test_five_r_box_about_the_file_pose_is_free() -> None:
 
 def test_five_r_box_crossed_by_a_type_ii_curve_is_not_free(five_r_map: tuple) -> None:
     mech, pts = five_r_map
-    inner = pts[np.max(np.abs(pts), axis=1) < 50]
+    inner = pts[np.max(np.abs(pts), axis=1) < 56]
     p = inner[len(inner) // 2]
     box = {"A1": (p[0] - 2, p[0] + 2), "A2": (p[1] - 2, p[1] + 2)}
     cert = certify(mech, box)
@@ -155,21 +155,26 @@ def test_around_radius_is_the_distance_to_the_nearest_curve_point(five_r_map: tu
 
 
 @pytest.fixture(scope="module")
-def five_r_paving(five_r_map: tuple) -> tuple:
+def pavings(five_r_map: tuple) -> list[tuple]:
+    """(mechanism, certificate, the forbidden rank-truth codes): a 5R box about a type II
+    curve against type II, and the four-bar's full turn against type I."""
     mech, pts = five_r_map
     p = pts[len(pts) // 3]
-    cert = certify(mech, {"A1": (p[0] - 3, p[0] + 3), "A2": (p[1] - 3, p[1] + 3)}, types=["I", "II"], min_width=0.5)
+    cert = certify(mech, {"A1": (p[0] - 4, p[0] + 4), "A2": (p[1] - 4, p[1] + 4)}, min_width=0.25)
     assert cert.free and cert.verdict != "free"
-    return mech, cert
+    bar = spherikin.load_mechanism("four-bar")
+    cert_i = certify(bar, {"A": (-180, 180)}, types=["I"], min_width=0.5)
+    assert cert_i.free and cert_i.verdict != "free"
+    return [(mech, cert, (2, 3)), (bar, cert_i, (1, 3))]
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.data())
-def test_no_pose_in_a_free_box_is_singular(five_r_paving: tuple, data: st.DataObject) -> None:
-    mech, cert = five_r_paving
+def test_no_pose_in_a_free_box_is_singular(pavings: list[tuple], data: st.DataObject) -> None:
+    mech, cert, forbidden = pavings[data.draw(st.integers(0, len(pavings) - 1))]
     b = cert.free[data.draw(st.integers(0, len(cert.free) - 1))]
     point = {n: lo + data.draw(st.floats(0, 1)) * (hi - lo) for n, (lo, hi) in zip(cert.names, b)}
-    assert _rank_type(mech, point) == 0
+    assert _rank_type(mech, point) not in forbidden
 
 
 # ------------------------------------------------------------------ the enclosures themselves
@@ -217,7 +222,7 @@ def test_json_of_the_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert data["verdict"] == "free" and data["free_fraction"] == 1.0
     assert {"free", "singular", "undecided", "unassembled", "seconds"} <= set(data)
     assert all(set(b) == {"A"} for b in data["free"])
-    assert main(["certify", "5r", "--around", "A1=0,A2=0", "--min-width", "2", "--json"]) == 0
+    assert main(["certify", "four-bar", "--around", "A=0", "--types", "I", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["radius"] > 0 and set(data["witness"]) == {"A1", "A2"}
+    assert data["radius"] > 0 and set(data["witness"]) == {"A"} and data["limit"] == "singular"
     assert spherikin.certify(spherikin.load_mechanism("four-bar"), {"A": (0.0, 1.0)}).verdict == "free"
