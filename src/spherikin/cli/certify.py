@@ -80,7 +80,8 @@ def certify_command(
     assembly branch, by interval arithmetic (Arb) over the closed-form dyads: the box is split
     into free (proved), singular (with a witness pose the rank truth confirms), undecided
     and unassembled boxes. Needs a mechanism that closes one RRR dyad at a time."""
-    from .. import certify as cz
+    from ..certify.pave import certify as pave
+    from ..certify.pave import certify_around
 
     mechanism = load(mech)
     kinds = [t for t in types.split(",") if t.strip()]
@@ -93,7 +94,7 @@ def certify_command(
         both = set(centre) & set(held)
         if both:
             raise InputError(f"--hold {min(both)!r}: input given in --around too")
-        result = cz.certify_around(mechanism, centre, types=kinds, min_width=0.01 if min_width is None else min_width,
+        result = certify_around(mechanism, centre, types=kinds, min_width=0.01 if min_width is None else min_width,
                                    held=held, branch=branch)
         data = result.as_dict()
         if out is not None:
@@ -110,7 +111,7 @@ def certify_command(
     both = set(box) & set(held)
     if both:
         raise InputError(f"--hold {min(both)!r}: input given in --input too")
-    cert = cz.certify(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
+    cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
                       branch=branch)
     data = cert.as_dict()
     if out is not None:
