@@ -255,3 +255,15 @@ def test_the_history_figure_draws_the_best_so_far(tmp_path: Path) -> None:
     assert np.all(np.diff(y) >= 0)
     assert y[-1] == pytest.approx(-min(result.scores))  # the optimum, feasible: minus its score
     assert ax.get_ylabel() == "min_transmission (degrees)"
+
+
+def test_a_change_point_has_no_full_turn() -> None:
+    # ground 60, crank 40, coupler 55, rocker 45: s + l = 100 = p + q; at the folded pose
+    # (crank angle 180: B-D = 100 = coupler + rocker) the four axes lie on one great circle
+    spec, mech = dd.family_spec("four-bar", ["crank=35:40:5"], None, inputs=SWEEP)
+    ds = dd.run_family_design(spec, mech, None, scheduler="inline")
+    assert independent_class((GROUND, 40.0, 55.0, 45.0))[1] == 0.0  # s + l - p - q
+    assert independent_class((GROUND, 35.0, 55.0, 45.0))[0] == str(ds["grashof_class"].values[0])
+    assert str(ds["grashof_class"].values[1]) == "change point"
+    assert not ds["full_turn"].values[1, 0]
+    assert ds["full_turn"].values[0, 0] == crank_turns((GROUND, 35.0, 55.0, 45.0))

@@ -20,7 +20,8 @@ pose located), and recorded per design:
 - ``widest_free_ii``, ``widest_free`` (per input, degrees): the widest type-II-free and
   singularity-free intervals of the swept range;
 - ``full_turn`` (per input): the swept range is a full turn and the input turns through
-  it with no type II (or III) pose and no dead centre (``widest_free_ii`` = 360);
+  it with no type II (or III) pose and no dead centre (``widest_free_ii`` = 360); never
+  for a four-bar at a Grashof change point, whose folded pose is singular;
 - ``grashof_class``: a four-bar's spherical Grashof class
   (:func:`spherikin.kinematics.grashof.four_bar_grashof`), "" for other mechanisms;
 - ``transmission_<joint>_min``, ``_mean``, ``_max``: the transmission angle at each joint
@@ -243,6 +244,9 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
         row["inverse_condition"] = inverse_condition(mech)
         g = four_bar_grashof(mech)
         row["grashof_class"] = "" if g is None else g.kind
+        if g is not None and g.kind == "change point":  # its folded pose, where the branches meet, is singular:
+            for a in spec.inputs:                          # a sampled sweep need not see the measure touch zero
+                row[f"full_turn_{a.name}"] = False
     except SpherikinError:
         return {"valid": False}
     return row
