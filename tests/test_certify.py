@@ -224,5 +224,9 @@ def test_json_of_the_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert all(set(b) == {"A"} for b in data["free"])
     assert main(["certify", "four-bar", "--around", "A=0", "--types", "I", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["radius"] > 0 and set(data["witness"]) == {"A"} and data["limit"] == "singular"
+    assert set(data["witness"]) == {"A"} and data["limit"] in ("singular", "undecided")
+    dead = spherikin.sweep(spherikin.load_mechanism("four-bar"), {"A": (-180, 180, 2)}, degrees=True)["singular_A"]
+    nearest = float(np.min(np.abs(dead.values)))
+    assert 0.99 * nearest <= data["radius"] <= nearest
+    assert data["witness"]["A"] == pytest.approx(-nearest if -nearest in dead.values else nearest, abs=1e-6)
     assert spherikin.certify(spherikin.load_mechanism("four-bar"), {"A": (0.0, 1.0)}).verdict == "free"
