@@ -190,6 +190,13 @@ def test_analyze_with_inputs_equals_the_continuation(name: str) -> None:
     assert solved > 0 or name == "shaper"  # the shaper is two dyads: always the continuation
 
 
+def test_engine_is_checked() -> None:
+    with pytest.raises(spherikin.InputError, match="engine"):
+        analyze_pose(load_mechanism("four-bar"), engine="fortran")
+    _compare(_everything(analyze_pose(load_mechanism("5r"), engine="compiled")),
+             _everything(analyze_pose(load_mechanism("5r"), engine="numpy")), "5r")
+
+
 def test_fast_solve_refuses_what_it_cannot_prove() -> None:
     mech = load_mechanism("four-bar")
     assert single_solve.solve(mech, {"A": 0.3}) is not None
@@ -254,10 +261,14 @@ def test_posing_directly_equals_with_axes() -> None:
         for scale in (1.0, 1.0 + 1e-16, 3.7):
             axes = random_pose(rng, mech).axes * scale
             assert single.posed(mech, axes) == mech.with_axes(axes)
-        bad = mech.axes.copy()
-        bad[1] = 0.0
-        with pytest.raises(SpecError, match=r"axes\[1\]"):
-            single.posed(mech, bad)
+        for value in (0.0, np.nan, np.inf):
+            bad = mech.axes.copy()
+            bad[1, 1:] = value
+            bad[1, 0] = 0.0
+            with pytest.raises(SpecError, match=r"axes\[1\]"):
+                single.posed(mech, bad)
+        huge = mech.axes * 1e308  # finite: with_axes takes it
+        assert single.posed(mech, huge) == mech.with_axes(huge)
         with pytest.raises(SpecError):
             single.posed(mech, mech.axes[:-1])
 

@@ -11,6 +11,12 @@ of one pose, each step computed once and passed on:
    steps 1-2, and for an n-dof mechanism statements 1-3 of Section 6;
 4. the typed results of :mod:`spherikin.kinematics.singularity`, with the notes that
    explain where the paper's pole conditions and the rank truth disagree.
+
+Steps 1-3 run by default in the compiled kernels of :mod:`spherikin.backends.single` (one
+call per single-dof sub-mechanism; the same formulas, equal to rounding), which hand a
+pose to the NumPy reference where its answer would hang on rounding; ``engine="numpy"``
+runs the reference. With inputs, a single dyad whose path from the file's pose is proved
+reachable takes its closed form at once (:mod:`spherikin.backends.single_solve`).
 """
 
 from __future__ import annotations
@@ -192,10 +198,10 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
         The pose; the mechanism's own by default.
     tol : float
         Tolerance of the singularity conditions (dimensionless measures).
-    engine : {"auto", "numpy"}
-        ``"auto"``: the compiled single-pose kernels of :mod:`spherikin.backends.single`
-        where numba is installed; ``"numpy"``: the NumPy reference (the same results to
-        rounding).
+    engine : {"auto", "compiled", "numpy"}
+        ``"auto"`` and ``"compiled"``: the compiled single-pose kernels of
+        :mod:`spherikin.backends.single` where numba is installed; ``"numpy"``: the NumPy
+        reference (the same results to rounding).
 
     Returns
     -------
@@ -214,9 +220,9 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     (1, 'none')
     """
     check_tol(tol)
-    if engine not in ("auto", "numpy"):
-        raise InputError(f"expected 'auto' or 'numpy', got {engine!r}", "engine")
-    if engine == "auto" and single_pose.available():
+    if engine not in ("auto", "compiled", "numpy"):
+        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
+    if engine != "numpy" and single_pose.available():
         return _analyze_compiled(mech, axes, tol)
     return _analyze_reference(mech, axes, tol)
 
@@ -294,7 +300,10 @@ def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> P
         results.append(r[5])
         sub_poles.append(InstantPoles(single_pose.poles_of(t, r), mech.links))
         subs.append(SubMechanism(t.sub.input, t.sub.locked, _compiled_relation(t, r[5], t.sub.input, tol)))
-    multi = _compiled_multi(mech, tuple(subs), [t.sub for t in sp.subs], results, rank_i, rank_ii, tol)
+    plans = [t.sub for t in sp.subs]
+    measures, holds, truth_code, paper_code = single_pose.statements(plans, results, rank_i, rank_ii, tol)
+    multi = _multi_result(mech, tuple(subs), all(p.applicable for p in plans), measures, holds,
+                          (rank_i, rank_ii, truth_code, paper_code))
     subs_out = tuple(SubMechanismAnalysis(s, p) for s, p in zip(multi.submechanisms, sub_poles))
     return PoseAnalysis(posed, dof, inst, poles, None, None, multi.singularity, subs_out, angles=angles)
 
@@ -309,14 +318,6 @@ def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: floa
     return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,
                           sub.same_reference, v[o.UNDETERMINED] == 1.0, poles,
                           (v[o.RATIO], v[o.RATIO_POLES], v[o.RATIO_VELOCITY], v[o.COEF_A], v[o.COEF_B]), tol)
-
-
-def _compiled_multi(mech: Mechanism, subs: tuple[SubMechanism, ...], plans: Sequence[SubPlan],
-                    results: Sequence[FloatArray], rank_i: float, rank_ii: float, tol: float) -> MultiDofResult:
-    """Statements 1a, 1b, 2, 3 (:func:`multi_dof_kernel`) from the sub-mechanisms' results."""
-    measures, holds, truth, paper = single_pose.statements(plans, results, rank_i, rank_ii, tol)
-    return _multi_result(mech, subs, all(sp.applicable for sp in plans), measures, holds,
-                         (rank_i, rank_ii, truth, paper))
 
 
 def _sub_analysis(mech: Mechanism, axes: FloatArray, sub: SubPlan, tol: float) -> tuple[SubArrays, InstantPoles]:

@@ -275,8 +275,8 @@ def posed(mech: Mechanism, axes: Any) -> Mechanism:
         return mech.with_axes(axes)
     joints = []
     for j, row in zip(mech.joints, np.asarray(axes, dtype=float).tolist()):
-        if not (math.isfinite(row[0]) and math.isfinite(row[1]) and math.isfinite(row[2])) \
-                or math.hypot(*row) <= 1e-12:
+        # (a sum that overflows only sends a valid axis the slow way)
+        if not math.isfinite(row[0] + row[1] + row[2]) or math.hypot(*row) <= 1e-12:
             return mech.with_axes(axes)  # raises, naming the axis
         joints.append(Joint(name=j.name, type=j.type, links=j.links, axis=unit_tuple(row), at=None))
     return Mechanism(name=mech.name, frame=mech.frame, links=mech.links, joints=tuple(joints), inputs=mech.inputs,
