@@ -1,5 +1,6 @@
-"""The compiled angle kernel (backends/angles.py) and the compiled closed form
-(backends/closed_form.py) against their NumPy references.
+"""The compiled angle kernel (backends/angles.py), the compiled closed form
+(backends/closed_form.py) and the compiled signed type I measures (backends/crossing.py)
+against their NumPy references.
 
 The angle kernel must give the absolute angles, ψ, the transmission angles and the
 points fixed to links of :mod:`spherikin.kinematics.angles` (the reference, itself checked
@@ -7,7 +8,8 @@ against closed forms in ``tests/test_angles.py``) to 1e-12 rad, on random poses,
 of the built-ins and on unassembled (NaN) poses. The closed form must give the poses of
 :func:`spherikin.position.closed_form_modes` (NumPy, another order of the products) to
 1e-12 on random inputs, and the same poses bit for bit however the batch is cut into
-blocks and threads.
+blocks and threads. The signed measures must be those of
+:func:`spherikin.sweeps.measures.type_i_crossing` to rounding.
 """
 
 from __future__ import annotations
@@ -25,11 +27,13 @@ from spherikin.errors import InputError
 from spherikin.kinematics.angles import angle_plan, point_paths, pose_angles, wrap
 from spherikin.position import closed_form_modes, dyad_plan
 from spherikin.spec import builtin_names, load_mechanism
+from spherikin.sweeps.measures import type_i_crossing
 
 pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed")
 
 if HAVE_NUMBA:
     from spherikin.backends.angles import _wrap, angles_compiled
+    from spherikin.backends.crossing import type_i_crossings
 
 BUILTINS = sorted(builtin_names())
 
@@ -221,6 +225,7 @@ def test_closed_form_blocks_and_threads_give_the_same_bits(name: str) -> None:
     mode = closed_form.file_mode(mech) or 0
     rng = np.random.default_rng(4)
     values = rng.uniform(-3.0, 3.0, size=(40 * SERIAL_BELOW + 17, len(mech.inputs)))
+    values[3::50, 0] = np.nan  # unknown inputs too
     axes, disc = closed_form.closed_form_poses(mech, values, mode)
     for lo, n in ((0, 1), (5, SERIAL_BELOW - 1), (9 * SERIAL_BELOW + 1, 3 * SERIAL_BELOW)):
         a, d = closed_form.closed_form_poses(mech, values[lo:lo + n], mode)
@@ -229,3 +234,45 @@ def test_closed_form_blocks_and_threads_give_the_same_bits(name: str) -> None:
     a2, d2 = closed_form.closed_form_poses(mech, values[:-17].reshape(40, SERIAL_BELOW, -1), mode)
     assert np.array_equal(a2.reshape(axes[:-17].shape), axes[:-17], equal_nan=True)
     assert np.array_equal(d2.reshape(disc[:-17].shape), disc[:-17], equal_nan=True)
+    # the pose-by-pose kernel (one pose at a time, no lanes) computes the same bits
+    body, inner, inner_sign, dyads, carrier, n_bodies = closed_form._dyad_tables(mech)
+    part = np.ascontiguousarray(values[:300])
+    one, one_disc = np.empty((300, len(mech.joints), 3)), np.empty((300, len(dyads)))
+    signs = np.array(closed_form.mode_signs(mech)[mode])
+    closed_form._closed_form_block(0, 1, part, np.ascontiguousarray(mech.axes), body, inner, inner_sign, dyads,
+                                   signs, carrier, n_bodies, one, one_disc)
+    assert np.array_equal(one, axes[:300], equal_nan=True)
+    assert np.array_equal(one_disc, disc[:300], equal_nan=True)
+
+
+# ---------------------------------------------------------------------- the signed type I measures
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("grid", [(5,), (3000,), (7, 11), (40, 130)])
+def test_crossings_equal_the_reference(n: int, grid: tuple[int, ...]) -> None:
+    rng = np.random.default_rng(n + len(grid))
+    w = rng.normal(size=(*grid, 3, n))
+    w.reshape(-1, 3, n)[::17] = np.nan  # unassembled samples
+    prev = rng.normal(size=(*grid[1:], 3, n))
+    second = len(grid) == 2
+    for before in (None, prev):
+        g_self, step0, step1 = type_i_crossings(w, before, second)
+        scale = 1.0 + np.abs(type_i_crossing(w, w))
+        want0 = np.full(grid, np.nan)
+        want0[1:] = type_i_crossing(w[:-1], w[1:])
+        if before is not None:
+            want0[0] = type_i_crossing(before, w[0])
+        pairs = [(g_self, type_i_crossing(w, w)), (step0, want0)]
+        if second:
+            want1 = np.full(grid, np.nan)
+            want1[:, 1:] = type_i_crossing(w[:, :-1], w[:, 1:])
+            pairs.append((step1, want1))
+        else:
+            assert step1 is None
+        for got, want in pairs:
+            assert got.shape == grid
+            assert np.array_equal(np.isnan(got), np.isnan(want))
+            ok = ~np.isnan(want)
+            assert np.max(np.abs(got - want)[ok] / scale[ok], initial=0.0) < 1e-13
+    with pytest.raises(ValueError, match="1 to 3"):
+        type_i_crossings(np.zeros((4, 3, 4)))

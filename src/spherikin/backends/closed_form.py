@@ -1,8 +1,12 @@
 """The compiled closed form: the poses of one dyad assembly mode over a batch of inputs.
 
 The same formulas and branch labels as :func:`spherikin.position.closed_form_modes`, run
-pose by pose in compiled loops (numba) with no temporaries; the plan is the
-:class:`~spherikin.position.DyadPlan` of the mechanism.
+in compiled loops (numba) with no temporaries; the plan is the
+:class:`~spherikin.position.DyadPlan` of the mechanism. A batch runs in contiguous blocks
+over the threads, each block :data:`LANES` poses at a time with one pose per SIMD lane
+(:func:`_closed_form_lanes`); :func:`_closed_form_block` is the same arithmetic pose by
+pose (one pose: no scratch of lanes). Both give the same bits, so a batch's poses do not
+depend on how it is cut.
 """
 
 from __future__ import annotations
@@ -227,6 +231,181 @@ def _closed_form_block(blk: int, n_blocks: int, vec: Any, axes0: Any, body: Any,
                     out[e, j, i] = np.nan
 
 
+#: Poses per lane block of :func:`_closed_form_lanes` (the innermost loops, vectorised).
+LANES = 64
+
+
+@njit
+def _closed_form_lanes(lo: int, hi: int, vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any,
+                       dyads: Any, signs: Any, carrier: Any, n_bodies: int, out: Any,
+                       disc_out: Any) -> None:  # pragma: no cover
+    """Poses lo to hi of the dyad closed form, :data:`LANES` at a time, one pose per SIMD
+    lane (structure of arrays: the last index of the scratch is the lane).
+
+    The arithmetic of each pose is that of :func:`_closed_form_block`, in the same order
+    (the same bits); only the loops are turned inside out.
+    """
+    n_links = body.shape[0]
+    n_j = axes0.shape[0]
+    n_inner = inner.shape[0]
+    n_dyads = dyads.shape[0]
+    L = LANES
+    rel = np.empty((n_links, 9, L))
+    rb = np.empty((n_bodies, 9, L))
+    for l_ in range(n_links):
+        for i in range(9):
+            for e in range(L):
+                rel[l_, i, e] = 1.0 if i % 4 == 0 else 0.0
+    for b in range(n_bodies):
+        for i in range(9):
+            for e in range(L):
+                rb[b, i, e] = (1.0 if i % 4 == 0 else 0.0) if b == 0 else np.nan
+    cs = np.empty((2, L))
+    dd = np.empty((max(n_dyads, 1), L))
+    res = np.empty((n_j, 3, L))
+    sc = np.empty((19, L))
+    for start in range(lo, hi, L):
+        nl = min(L, hi - start)
+        for t in range(n_inner):
+            jt, parent, child, k = inner[t, 0], inner[t, 1], inner[t, 2], inner[t, 3]
+            a0, a1, a2 = axes0[jt, 0], axes0[jt, 1], axes0[jt, 2]
+            sg = inner_sign[t]
+            for e in range(nl):
+                angle = sg * vec[start + e, k]
+                cs[0, e] = math.cos(angle)
+                cs[1, e] = math.sin(angle)
+            rp = rel[parent]
+            rc = rel[child]
+            for e in range(nl):
+                c, s = cs[0, e], cs[1, e]
+                tt = 1.0 - c
+                l00 = c + tt * a0 * a0
+                l01 = tt * a0 * a1 - s * a2
+                l02 = tt * a0 * a2 + s * a1
+                l10 = tt * a1 * a0 + s * a2
+                l11 = c + tt * a1 * a1
+                l12 = tt * a1 * a2 - s * a0
+                l20 = tt * a2 * a0 - s * a1
+                l21 = tt * a2 * a1 + s * a0
+                l22 = c + tt * a2 * a2
+                for i in range(3):
+                    r0, r1, r2 = rp[3 * i, e], rp[3 * i + 1, e], rp[3 * i + 2, e]
+                    rc[3 * i, e] = r0 * l00 + r1 * l10 + r2 * l20
+                    rc[3 * i + 1, e] = r0 * l01 + r1 * l11 + r2 * l21
+                    rc[3 * i + 2, e] = r0 * l02 + r1 * l12 + r2 * l22
+        for d in range(n_dyads):
+            jp, jm, jq, bx, by = dyads[d, 0], dyads[d, 1], dyads[d, 2], dyads[d, 3], dyads[d, 4]
+            kp, kq = dyads[d, 5], dyads[d, 6]
+            ap0, ap1, ap2 = axes0[jp, 0], axes0[jp, 1], axes0[jp, 2]
+            am0, am1, am2 = axes0[jm, 0], axes0[jm, 1], axes0[jm, 2]
+            aq0, aq1, aq2 = axes0[jq, 0], axes0[jq, 1], axes0[jq, 2]
+            sgn = signs[d]
+            r_kp, r_kq, b_kp, b_kq = rel[kp], rel[kq], rb[body[kp]], rb[body[kq]]
+            r_px, r_mx, r_qy, r_my = rel[dyads[d, 7]], rel[dyads[d, 8]], rel[dyads[d, 9]], rel[dyads[d, 10]]
+            for e in range(nl):
+                # p = rb[body kp] rel[kp] a_p, q likewise
+                v0 = r_kp[0, e] * ap0 + r_kp[1, e] * ap1 + r_kp[2, e] * ap2
+                v1 = r_kp[3, e] * ap0 + r_kp[4, e] * ap1 + r_kp[5, e] * ap2
+                v2 = r_kp[6, e] * ap0 + r_kp[7, e] * ap1 + r_kp[8, e] * ap2
+                p0 = b_kp[0, e] * v0 + b_kp[1, e] * v1 + b_kp[2, e] * v2
+                p1 = b_kp[3, e] * v0 + b_kp[4, e] * v1 + b_kp[5, e] * v2
+                p2 = b_kp[6, e] * v0 + b_kp[7, e] * v1 + b_kp[8, e] * v2
+                v0 = r_kq[0, e] * aq0 + r_kq[1, e] * aq1 + r_kq[2, e] * aq2
+                v1 = r_kq[3, e] * aq0 + r_kq[4, e] * aq1 + r_kq[5, e] * aq2
+                v2 = r_kq[6, e] * aq0 + r_kq[7, e] * aq1 + r_kq[8, e] * aq2
+                q0 = b_kq[0, e] * v0 + b_kq[1, e] * v1 + b_kq[2, e] * v2
+                q1 = b_kq[3, e] * v0 + b_kq[4, e] * v1 + b_kq[5, e] * v2
+                q2 = b_kq[6, e] * v0 + b_kq[7, e] * v1 + b_kq[8, e] * v2
+                px0 = r_px[0, e] * ap0 + r_px[1, e] * ap1 + r_px[2, e] * ap2
+                px1 = r_px[3, e] * ap0 + r_px[4, e] * ap1 + r_px[5, e] * ap2
+                px2 = r_px[6, e] * ap0 + r_px[7, e] * ap1 + r_px[8, e] * ap2
+                mx0 = r_mx[0, e] * am0 + r_mx[1, e] * am1 + r_mx[2, e] * am2
+                mx1 = r_mx[3, e] * am0 + r_mx[4, e] * am1 + r_mx[5, e] * am2
+                mx2 = r_mx[6, e] * am0 + r_mx[7, e] * am1 + r_mx[8, e] * am2
+                qy0 = r_qy[0, e] * aq0 + r_qy[1, e] * aq1 + r_qy[2, e] * aq2
+                qy1 = r_qy[3, e] * aq0 + r_qy[4, e] * aq1 + r_qy[5, e] * aq2
+                qy2 = r_qy[6, e] * aq0 + r_qy[7, e] * aq1 + r_qy[8, e] * aq2
+                my0 = r_my[0, e] * am0 + r_my[1, e] * am1 + r_my[2, e] * am2
+                my1 = r_my[3, e] * am0 + r_my[4, e] * am1 + r_my[5, e] * am2
+                my2 = r_my[6, e] * am0 + r_my[7, e] * am1 + r_my[8, e] * am2
+                cp = px0 * mx0 + px1 * mx1 + px2 * mx2
+                cq = qy0 * my0 + qy1 * my1 + qy2 * my2
+                g = p0 * q0 + p1 * q1 + p2 * q2
+                den = 1.0 - g * g
+                aa = (cp - cq * g) / den
+                bb = (cq - cp * g) / den
+                disc = 1.0 - aa * aa - bb * bb - 2.0 * aa * bb * g
+                sc[18, e] = disc if den > 1e-14 else np.nan
+                c = sgn * math.sqrt(max(disc, 0.0) / den)
+                x0 = p1 * q2 - p2 * q1
+                x1 = p2 * q0 - p0 * q2
+                x2 = p0 * q1 - p1 * q0
+                m0 = aa * p0 + bb * q0 + c * x0
+                m1 = aa * p1 + bb * q1 + c * x1
+                m2 = aa * p2 + bb * q2 + c * x2
+                nm = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+                nm = nm if (disc >= -1e-12) and (den > 1e-14) else np.nan
+                m0, m1, m2 = m0 / nm, m1 / nm, m2 / nm
+                _rb_lane(p0, p1, p2, m0, m1, m2, px0, px1, px2, mx0, mx1, mx2, sc, 0, e)
+                _rb_lane(q0, q1, q2, m0, m1, m2, qy0, qy1, qy2, my0, my1, my2, sc, 9, e)
+            # written apart from what the loop reads, so that it vectorises
+            o_x, o_y, dk = rb[bx], rb[by], dd[d]
+            for i in range(9):
+                for e in range(nl):
+                    o_x[i, e] = sc[i, e]
+                    o_y[i, e] = sc[9 + i, e]
+            for e in range(nl):
+                dk[e] = sc[18, e]
+        for j in range(n_j):
+            lk = carrier[j]
+            r_l, b_l = rel[lk], rb[body[lk]]
+            a0, a1, a2 = axes0[j, 0], axes0[j, 1], axes0[j, 2]
+            rj = res[j]
+            for e in range(nl):
+                v0 = r_l[0, e] * a0 + r_l[1, e] * a1 + r_l[2, e] * a2
+                v1 = r_l[3, e] * a0 + r_l[4, e] * a1 + r_l[5, e] * a2
+                v2 = r_l[6, e] * a0 + r_l[7, e] * a1 + r_l[8, e] * a2
+                rj[0, e] = b_l[0, e] * v0 + b_l[1, e] * v1 + b_l[2, e] * v2
+                rj[1, e] = b_l[3, e] * v0 + b_l[4, e] * v1 + b_l[5, e] * v2
+                rj[2, e] = b_l[6, e] * v0 + b_l[7, e] * v1 + b_l[8, e] * v2
+        for e in range(nl):
+            bad = False
+            for j in range(n_j):
+                bad = bad | (not (np.isfinite(res[j, 0, e]) and np.isfinite(res[j, 1, e])
+                                  and np.isfinite(res[j, 2, e])))
+            for j in range(n_j):
+                for i in range(3):
+                    out[start + e, j, i] = np.nan if bad else res[j, i, e]
+            for d in range(n_dyads):
+                disc_out[start + e, d] = dd[d, e]
+
+
+@njit(inline="always")
+def _rb_lane(p0: float, p1: float, p2: float, m0: float, m1: float, m2: float, s0: float, s1: float, s2: float,
+             t0: float, t1: float, t2: float, o: Any, r: int, e: int) -> None:  # pragma: no cover
+    """o[r:r + 9, e] = _frame(p, m) _frame(s, t)^T, row-major (a body's orientation)."""
+    d = m0 * p0 + m1 * p1 + m2 * p2
+    e0, e1, e2 = m0 - d * p0, m1 - d * p1, m2 - d * p2
+    n = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    e0, e1, e2 = e0 / n, e1 / n, e2 / n
+    c0, c1, c2 = p1 * e2 - p2 * e1, p2 * e0 - p0 * e2, p0 * e1 - p1 * e0
+    d = t0 * s0 + t1 * s1 + t2 * s2
+    f0, f1, f2 = t0 - d * s0, t1 - d * s1, t2 - d * s2
+    n = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    f0, f1, f2 = f0 / n, f1 / n, f2 / n
+    g0, g1, g2 = s1 * f2 - s2 * f1, s2 * f0 - s0 * f2, s0 * f1 - s1 * f0
+    # rows of the first frame: (p_i, e_i, c_i); of the second: (s_j, f_j, g_j)
+    o[r + 0, e] = p0 * s0 + e0 * f0 + c0 * g0
+    o[r + 1, e] = p0 * s1 + e0 * f1 + c0 * g1
+    o[r + 2, e] = p0 * s2 + e0 * f2 + c0 * g2
+    o[r + 3, e] = p1 * s0 + e1 * f0 + c1 * g0
+    o[r + 4, e] = p1 * s1 + e1 * f1 + c1 * g1
+    o[r + 5, e] = p1 * s2 + e1 * f2 + c1 * g2
+    o[r + 6, e] = p2 * s0 + e2 * f0 + c2 * g0
+    o[r + 7, e] = p2 * s1 + e2 * f1 + c2 * g1
+    o[r + 8, e] = p2 * s2 + e2 * f2 + c2 * g2
+
+
 #: Poses per block of the parallel closed form (contiguous, so threads write apart).
 BLOCK_POSES = 2048
 
@@ -235,10 +414,11 @@ BLOCK_POSES = 2048
 def _closed_form_kernel(vec: Any, axes0: Any, body: Any, inner: Any, inner_sign: Any, dyads: Any,
                         signs: Any, carrier: Any, n_bodies: int, out: Any, disc_out: Any) -> None:  # pragma: no cover
     """All poses, in contiguous blocks over the threads."""
-    n_blocks = max(1, min(256, vec.shape[0] // BLOCK_POSES))
+    n = vec.shape[0]
+    n_blocks = max(1, min(256, n // BLOCK_POSES))
     for blk in prange(n_blocks):
-        _closed_form_block(blk, n_blocks, vec, axes0, body, inner, inner_sign, dyads, signs, carrier, n_bodies,
-                           out, disc_out)
+        _closed_form_lanes((n * blk) // n_blocks, (n * (blk + 1)) // n_blocks, vec, axes0, body, inner, inner_sign,
+                           dyads, signs, carrier, n_bodies, out, disc_out)
 
 
 def closed_form_poses(mech: Mechanism, values: FloatArray, mode: int) -> tuple[FloatArray, FloatArray]:
@@ -284,7 +464,7 @@ def closed_form_poses(mech: Mechanism, values: FloatArray, mode: int) -> tuple[F
             args = (flat, np.ascontiguousarray(mech.axes), body, inner, inner_sign, dyads,
                     np.array(signs[mode], dtype=float), carrier, n_bodies, out, disc)
             if flat.shape[0] < SERIAL_BELOW:
-                _closed_form_block(0, 1, *args)
+                _closed_form_lanes(0, flat.shape[0], *args)
             else:
                 _closed_form_kernel(*args)
     return out.reshape(*batch, n_j, 3), disc.reshape(*batch, len(dyads))

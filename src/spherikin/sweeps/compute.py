@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..backends import analyze_poses
+from ..backends.crossing import MAX_INPUTS, type_i_crossings
+from ..backends.jit import HAVE_NUMBA
 from ..kinematics.angles import point_paths
 from ..kinematics.velocity import is_square
 from ..model import Mechanism
@@ -78,7 +80,9 @@ def chunk_variables(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice)
 
     Each variable is an array of its stored type, written to the file as it is: the
     analysis's rows (views of the kernel's output), the angles and points in one pass
-    over the poses (:func:`~spherikin.sweeps.dataset.angle_values`).
+    over the poses (:func:`~spherikin.sweeps.dataset.angle_values`), the signed type I
+    measures in one pass over W (:func:`spherikin.backends.crossing.type_i_crossings`
+    where numba is installed, else :func:`~spherikin.sweeps.measures.type_i_crossing`).
 
     Returns
     -------
@@ -97,7 +101,14 @@ def chunk_variables(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice)
     ax = axes[skip:]
     with np.errstate(invalid="ignore"):
         values.update(angle_values(mech, ax, spec.points))
-        if is_square(mech):
+        if is_square(mech) and HAVE_NUMBA and w.shape[-1] <= MAX_INPUTS:
+            g_self, step0, step1 = type_i_crossings(w[skip:], w[0] if skip else None, len(spec.axes) == 2)
+            values["signed_II"] = f2[skip:]
+            values["signed_I"] = g_self
+            values[f"signed_I_step_{spec.axes[0].name}"] = step0
+            if step1 is not None:
+                values[f"signed_I_step_{spec.axes[1].name}"] = step1
+        elif is_square(mech):
             wr = w[skip:]
             values["signed_II"] = f2[skip:]
             values["signed_I"] = type_i_crossing(wr, wr)
