@@ -337,6 +337,8 @@ class Around:
     types : tuple of str
     min_width : float
     seconds : float
+    bound : tuple of (float, float), or None
+        The box that bounds the radius (None where the search box's edge does).
     """
 
     names: tuple[str, ...]
@@ -347,11 +349,14 @@ class Around:
     types: tuple[str, ...]
     min_width: float
     seconds: float
+    bound: Box | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON of ``spherikin certify --around --json`` (docs/json.md)."""
+        bound = None if self.bound is None else {n: [lo, hi] for n, (lo, hi) in zip(self.names, self.bound)}
         return {"around": self.centre, "types": list(self.types), "min_width_deg": self.min_width,
-                "radius": self.radius, "witness": self.witness, "limit": self.limit, "seconds": self.seconds}
+                "radius": self.radius, "witness": self.witness, "limit": self.limit, "bound": bound,
+                "seconds": self.seconds}
 
 
 def _distance(point: FloatArray, box: Box) -> float:
@@ -396,7 +401,7 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
     whole: Box = tuple((float(p - r_max), float(p + r_max)) for p in point)
     counter = itertools.count()
     heap: list[tuple[float, int, Box]] = [(0.0, next(counter), whole)]
-    radius, limit, witness = r_max, "search", None
+    radius, limit, witness, bound = r_max, "search", None, None
     looked = 0
     while heap:
         dist, _, b = heapq.heappop(heap)
@@ -411,13 +416,13 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
             continue
         w = pr.witness(b) if kind == "open" else None
         if limit == "search":
-            radius = dist
+            radius, bound = dist, b
             limit = "singular" if w is not None else ("unassembled" if kind == "unassembled" else "undecided")
         if w is not None:
             witness = w
         looked += 1
     return Around(names, {n: float(v) for n, v in zip(names, point)}, float(radius), witness, limit,
-                  kinds, width, time.perf_counter() - start)
+                  kinds, width, time.perf_counter() - start, bound)
 
 
 def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
