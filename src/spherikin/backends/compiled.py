@@ -98,7 +98,7 @@ def available(mech: Mechanism) -> bool:
 #: below is keyed on this file's text alone, not on the helpers compiled into them:
 #: changing a helper changes this line too (``tests/test_backends.py`` checks it), so
 #: that no stale kernel is loaded from the cache.
-HELPER_SOURCES = "9994d7a82dd2f6fb9e5b1ac03fa119613816d45b5b7f9f7768ca9735df689c63"
+HELPER_SOURCES = "0249e1bc58534cab54dfd648ea95c971927d801770da7b8474c070011001fefe"
 #: Poses of one block (the lanes of the structure-of-arrays steps).
 BLOCK = 128
 #: Rows of the kernel's float output: ratio, the four measures, rank_I, rank_II, f_II,

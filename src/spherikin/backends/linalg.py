@@ -5,7 +5,7 @@ innermost loops run over the poses and compile to vector instructions (see
 :mod:`spherikin.backends.lanes`). The null space of the loop equations comes from a
 Householder QR of C^T; the rank measures, smallest singular values of [C; X], from the
 Gram matrix of [C; X] in the basis of that QR (Householder tridiagonalisation,
-Laguerre's method) or, where they are below 1e-2, as ||[C; X] y|| for the singular
+Laguerre's method) or, where they are below 0.1, as ||[C; X] y|| for the singular
 vector y of inverse iteration on that Gram matrix (to the absolute accuracy of LAPACK's);
 one-sided Jacobi on the pose's own matrix where Laguerre's method does not settle.
 """
@@ -226,7 +226,7 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
     q < cnt, from the QR C^T = Q R (R the upper triangle of r[:m_rows, :m_rows, e]) and
     the rows of X Q (x[:n_x, :, e]): in the Q basis the matrix is [[R^T, 0], [X Q]], whose
     Gram matrix is [[R R^T, 0], [0, 0]] + (X Q)^T (X Q). The Gram route where the value
-    is at least 1e-2 (relative error below 1e-13), the Rayleigh quotient of its inverse
+    is at least 0.1 (absolute error about 1e-15), the Rayleigh quotient of its inverse
     iteration below (:func:`_rayleigh_lanes`), one-sided Jacobi on the pose's matrix
     where Laguerre's method does not settle (w: scratch (m_rows + n_x, n_j))."""
     if m_rows + n_x < n_j:
@@ -262,9 +262,9 @@ def rank_lanes(r: Any, m_rows: int, n_j: int, x: Any, n_x: int, lanes: Any, cnt:
     for q in range(cnt):
         e = lanes[q]
         now = lam[q]
-        out[e] = math.sqrt(now) if now >= 1e-4 else -1.0
+        out[e] = math.sqrt(now) if now >= 1e-2 else -1.0
         state[small] = q
-        small += 1 if (now < 1e-4) & (now >= 0.0) else 0
+        small += 1 if (now < 1e-2) & (now >= 0.0) else 0
     if small:
         _rayleigh_lanes(r, m_rows, n_j, x, n_x, lanes, state, small, lam, g, v, pw, sc, out)
     for q in range(cnt):
