@@ -111,7 +111,9 @@ def analyze_poses(
     tol : float
         Tolerance of the singularity conditions (dimensionless measures).
     chunk : int
-        Poses analysed together.
+        Poses the NumPy reference analyses together (it bounds the memory of its
+        temporaries; the compiled kernel writes every pose's results in place, with
+        none).
     engine : {"auto", "compiled", "numpy"}
         ``"compiled"``: the compiled kernel of :mod:`spherikin.backends.compiled` (results equal
         the NumPy kernels' to rounding; poses it cannot certify are recomputed by them);
