@@ -84,7 +84,7 @@ def _check_against_reference(mech, axes: np.ndarray) -> None:
 def test_kernel_equals_the_reference_on_random_poses(name: str) -> None:
     mech = load_mechanism(name)
     rng = np.random.default_rng(sum(map(ord, name)))
-    for spread, n in ((0.05, 300), (0.4, 3000), (10.0, 3000)):  # the parallel path from SERIAL_BELOW
+    for spread, n in ((0.05, 300), (0.4, 3000), (10.0, 9000)):  # one block of poses, several
         _check_against_reference(mech, _random_poses(rng, mech, n, spread))
 
 
@@ -121,9 +121,9 @@ def test_degrees_are_numpys_degrees_of_the_radians() -> None:
     assert angles_compiled(mech, axes, output_angle=False).output_angle is None
 
 
-def test_one_thread_and_many_give_the_same_bits() -> None:
-    """The serial path (a small batch) and the parallel one (contiguous blocks) compute
-    each pose alike: a chunked sweep equals an unchunked one."""
+def test_one_block_and_many_give_the_same_bits() -> None:
+    """A small batch (one block) and a large one (contiguous blocks over the threads)
+    compute each pose alike: a chunked sweep equals an unchunked one."""
     mech = load_mechanism("watt")
     axes = _random_poses(np.random.default_rng(3), mech, 20 * SERIAL_BELOW, 0.3)
     whole = angles_compiled(mech, axes, _points(mech))

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from ..kinematics.angles import angle_plan, link_pair, unit_point
 from ..model import Mechanism
-from .jit import HAVE_NUMBA, SERIAL_BELOW, njit, prange
+from .jit import HAVE_NUMBA, njit, prange
 
 FloatArray = NDArray[np.float64]
 
@@ -263,10 +263,9 @@ def angles_compiled(mech: Mechanism, axes: FloatArray, points: Sequence[tuple[st
     if n:
         args = (flat, tables.ref0, tables.ref1, tables.fixed0, out_j, tables.output_sign, tables.transmission,
                 pairs, coords, DEGREES if degrees else 1.0, rows, pts)
-        if n < SERIAL_BELOW:
-            _angle_block(0, n, *args)
-        else:
-            angle_kernel(*args)
+        # one entry point for every batch (the one `spherikin warm` compiles); a small
+        # batch is one block
+        angle_kernel(*args)
     rows = rows.reshape(n_rows, *batch)
     return CompiledAngles(rows[:n_j], rows[n_j] if out_j >= 0 else None, rows[n_rows - len(tables.transmission):],
                           pts.reshape(len(points), *batch, 3))

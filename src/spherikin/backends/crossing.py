@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .jit import HAVE_NUMBA, SERIAL_BELOW, njit, prange
+from .jit import HAVE_NUMBA, njit, prange
 
 FloatArray = NDArray[np.float64]
 
@@ -123,10 +123,7 @@ def type_i_crossings(w: FloatArray, prev: FloatArray | None = None,
     step1 = np.empty(rows * cols if second else 0)
     if rows * cols:
         args = (cols, flat, before, has_prev, second, g_self, step0, step1)
-        if rows * cols < SERIAL_BELOW:
-            _crossing_rows(0, rows, *args)
-        else:
-            crossing_kernel(rows, *args)
+        crossing_kernel(rows, *args)  # one entry point for every chunk (a small one is one block)
     return g_self.reshape(grid), step0.reshape(grid), (step1.reshape(grid) if second else None)
 
 
