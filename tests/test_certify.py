@@ -230,3 +230,18 @@ def test_json_of_the_command(capsys: pytest.CaptureFixture[str]) -> None:
     assert 0.99 * nearest <= data["radius"] <= nearest
     assert data["witness"]["A"] == pytest.approx(-nearest if -nearest in dead.values else nearest, abs=1e-6)
     assert spherikin.certify(spherikin.load_mechanism("four-bar"), {"A": (0.0, 1.0)}).verdict == "free"
+
+
+def test_plot_of_a_certificate(tmp_path: object, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("matplotlib")
+    from pathlib import Path
+
+    import matplotlib.image as mpimg
+
+    out = Path(str(tmp_path))
+    assert main(["certify", "four-bar", "--input", "A=-180:180", "--types", "I", "--out", str(out / "c.json")]) == 0
+    assert main(["plot", str(out / "c.json"), "--out", str(out / "c.png")]) == 0
+    img = mpimg.imread(out / "c.png")[..., :3]
+    green = np.all(np.abs(img - np.array([0x4C, 0xAF, 0x50]) / 255) < 0.02, axis=-1)
+    red = np.all(np.abs(img - np.array([0x7F, 0x00, 0x00]) / 255) < 0.05, axis=-1)  # the witnesses
+    assert green.sum() > 1000 and red.sum() > 0

@@ -57,6 +57,11 @@ def plot_command(
 def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: bool, measure: str | None,
           submechanism: str | None) -> Path:
     """Write the figure of ``plot`` to `out`; returns the path written."""
+    if mech.lower().endswith(".json"):  # the JSON of `spherikin certify`: its paving
+        from ..plot.paving import read_certificate, write_paving_figure
+
+        if read_certificate(mech) is not None:
+            return write_paving_figure(mech, out)
     if mech.lower().endswith(".nc"):
         if input or submechanism:
             raise InputError("--input and --submechanism are for a mechanism, not for a dataset (.nc)")
