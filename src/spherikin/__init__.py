@@ -36,6 +36,7 @@ _WHERE = {
     "design": "api",
     "optimize": "api",
     "ik": "api",
+    "workspace_map": "api",
     "certify": "api",
     "open_dataset": "api",
     "SpherikinError": "errors",

@@ -377,6 +377,54 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
                        held=held, branch=branch)
 
 
+def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth: Sequence[float] | None = None, *,
+                  torsion: float | None = None, elevation: Sequence[float] | None = None, mode: str | None = None,
+                  degrees: bool = False, axis: Sequence[float] | None = None, tol: float = TOL,
+                  out: str | os.PathLike[str] | None = None, curves: bool = True,
+                  progress: Callable[[str, int, int], None] | None = None) -> Any:
+    """The orientation workspace at one torsion, per working mode (``spherikin workspace``).
+
+    Parameters
+    ----------
+    mech : Mechanism
+    tilt, azimuth : (start, stop, step), optional
+        The grid (an output link: tilt within [0, pi], default 0 to 90 degrees in steps of
+        1; azimuth default -180 to 180 in steps of 2); the stop is included.
+    torsion : float, optional
+        The torsion of every orientation (default 0).
+    elevation : (start, stop, step), optional
+        A point output: its elevation (default -90 to 90 degrees in steps of 1), with
+        `azimuth`.
+    mode : str, optional
+        One working mode, e.g. ``"+-+"``; default every one.
+    degrees : bool
+        The angles are in degrees (default radians).
+    axis : (x, y, z), optional
+        The tilt axis (a point output: its pole), docs/workspace.md.
+    tol : float
+    out : path, optional
+        Also write the NetCDF file there (written chunk by chunk).
+    curves : bool
+        Trace the singularity curves.
+    progress : callable (stage, done, total), optional
+
+    Returns
+    -------
+    xarray.Dataset
+        The layout of docs/json.md, "Workspace files" (degrees in its coordinates);
+        ``spherikin.workspace.summarize_workspace(ds)`` is the summary of the command.
+    """
+    from .workspace import run_workspace, workspace_spec
+
+    def deg(r: Sequence[float] | None) -> tuple[float, ...] | None:
+        return None if r is None else tuple(float(v) if degrees else math.degrees(float(v)) for v in r)
+
+    sigma = None if torsion is None else (float(torsion) if degrees else math.degrees(float(torsion)))
+    spec = workspace_spec(mech, tilt=deg(tilt), azimuth=deg(azimuth), torsion=sigma, elevation=deg(elevation),
+                          mode=mode, tol=tol, axis=axis)
+    return run_workspace(mech, spec, out, curves=curves, progress=progress)
+
+
 def open_dataset(path: str | os.PathLike[str]) -> Any:
     """Open a sweep, map or design file lazily (xarray with dask chunks).
 

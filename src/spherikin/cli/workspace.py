@@ -4,6 +4,7 @@ orientation workspace in output coordinates (:mod:`spherikin.workspace`)."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Annotated, Any
 
 import typer
@@ -106,4 +107,111 @@ def _print_ik(name: str, result: Any) -> None:
     print_table(table)
 
 
-__all__ = ["ik_command"]
+def _range(text: str | None, option: str) -> tuple[float, float, float] | None:
+    """``START:STOP:STEP`` in degrees (None where not given)."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{option} {text!r}: expected START:STOP:STEP in degrees, e.g. 0:90:1")
+    return values  # type: ignore[return-value]
+
+
+@app.command("workspace")
+def workspace_command(
+    mech: Annotated[str, typer.Argument(help=MECH_HELP)],
+    tilt: Annotated[str | None, typer.Option(
+        "--tilt", help="START:STOP:STEP: the tilt theta, degrees, within 0 to 180 (default 0:90:1).")] = None,
+    azimuth: Annotated[str | None, typer.Option(
+        "--azimuth", help="START:STOP:STEP: the azimuth phi (a point output: its azimuth), degrees "
+        "(default -180:180:2).")] = None,
+    torsion: Annotated[float | None, typer.Option(
+        "--torsion", help="The torsion sigma of every orientation of the grid, degrees (default 0).")] = None,
+    elevation: Annotated[str | None, typer.Option(
+        "--elevation", help="START:STOP:STEP: a point output's elevation, degrees, within -90 to 90 "
+        "(default -90:90:1).")] = None,
+    mode: Annotated[str | None, typer.Option(
+        "--mode", help="One working mode, by its branch (+-+ or +1,-1,+1: one sign per leg); default every one.")] = None,
+    axis: Annotated[str | None, typer.Option("--axis", help=_AXIS_HELP)] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", help="The NetCDF file to write.")] = Path("workspace.nc"),
+    tol: Annotated[float, typer.Option(help="Tolerance of the singularity type.")] = 1e-9,
+    curves: Annotated[bool, typer.Option(help="Trace the singularity curves.")] = True,
+    chunk: Annotated[int | None, typer.Option(
+        help="Rows of the grid (tilts or elevations) per chunk, each written to the file as it is done "
+        "(default: about 4096 orientations).")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
+    progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
+) -> None:
+    """The orientation workspace: a grid of tilt and azimuth at one torsion (a point output: azimuth and
+    elevation), per working mode whether it is reachable, its singularity type, condition number and measures,
+    and the type I and II curves traced by continuation; the summary gives each mode's reachable and singular
+    fractions, its largest singularity-free tilt about home and its global conditioning index."""
+    from ..workspace import run_workspace, summarize_workspace, workspace_spec
+    from .sweep import _progress
+
+    mechanism = load(mech)
+    check_tol(tol)
+    if chunk is not None and chunk < 1:
+        raise InputError(f"expected a positive number of rows, got {chunk}", "chunk")
+    spec = workspace_spec(mechanism, tilt=_range(tilt, "--tilt"), azimuth=_range(azimuth, "--azimuth"),
+                          torsion=torsion, elevation=_range(elevation, "--elevation"), mode=mode, tol=tol,
+                          axis=_numbers(axis, "--axis", 3))
+    with _progress(progress and not json_out) as update:
+        try:
+            ds = run_workspace(mechanism, spec, out, curves=curves, rows_per_block=chunk, progress=update)
+        except KeyboardInterrupt:
+            from ._app import err_console
+
+            err_console.print(f"the results computed so far are in {escape(str(out))} (attribute complete 0)",
+                              highlight=False)
+            raise
+    summary = summarize_workspace(ds)
+    summary["out"] = str(out)
+    if json_out:
+        print_json(summary)
+        return
+    _print_summary(mechanism.name or mech, summary)
+    console.print(f"wrote {escape(str(out))}", highlight=False)
+
+
+def _clean(x: float) -> float:
+    """Rounding noise below 1e-9 degrees shown as 0."""
+    return 0.0 if abs(x) < 1e-9 else x
+
+
+def _print_summary(name: str, summary: dict[str, Any]) -> None:
+    orientation = summary["output"] == "orientation"
+    where = f"at torsion {summary['torsion']:g} deg" if orientation else "of the output point"
+    free = "largest_free_tilt" if orientation else "largest_free_radius"
+    table = Table(title=f"workspace of {escape(name)} {where}: {summary['samples']} outputs",
+                  caption=("fractions of the grid's outputs; free " + ("tilt" if orientation else "radius")
+                           + ": about home, reachable and non-singular; GCI: area-weighted mean of 1/condition "
+                           "number over the reachable outputs; * the file's mode"))
+    for column, justify in (("mode", "left"), ("reachable", "right"), ("singular", "right"),
+                            ("free tilt (deg)" if orientation else "free radius (deg)", "right"), ("GCI", "right"),
+                            ("min condition", "right"), ("curves I / II", "right")):
+        table.add_column(column, justify=justify)  # type: ignore[arg-type]
+
+    def fmt(x: float | None, digits: int = 6) -> str:
+        return "—" if x is None else f"{x:.{digits}g}"
+
+    for m in summary["modes"]:
+        table.add_row(m["label"] + (" *" if m["home"] else ""), fmt(m["reachable_fraction"], 4),
+                      fmt(m["singular_fraction"], 4), fmt(m[free], 8), fmt(m["gci"], 6), fmt(m["condition_min"], 6),
+                      f"{m['curves']['I']} / {m['curves']['II']}")
+    print_table(table)
+    points = summary["singular_points"]
+    if points:
+        radial = "tilt" if orientation else "elevation"
+        console.print(f"{len(points)} self-motion point(s) (a leg's tip axis on its base axis): "
+                      + "; ".join(f"leg {p['leg']} at {radial} {_clean(p[radial]):.8g}, azimuth {_clean(p['azimuth']):.8g} "
+                                  f"(type {p['type']})" for p in points), highlight=False)
+    if not summary["complete"]:
+        console.print("[yellow]incomplete[/yellow]: an interrupted run; run it again")
+
+
+__all__ = ["ik_command", "workspace_command"]

@@ -11,11 +11,23 @@ jacobian
     The output Jacobian J, its condition number, the parallel and serial Jacobians A, B.
 ik
     Inverse kinematics with every working mode.
+grid
+    A grid of outputs (tilt x azimuth at a torsion; a point's elevation x azimuth), every
+    working mode's poses and measures, batched per block of rows.
+scalar
+    The same closed forms at one output in plain floats (the functions curves are traced on).
+curves
+    The type I and II curves by continuation, self-motion points, the largest singularity-free
+    region about home.
+dataset
+    The workspace file (streamed NetCDF), its summary (fractions, free tilt, GCI).
 
-Imports run one way: coords, legs <- jacobian <- ik.
+Imports run one way: coords, legs <- jacobian <- ik <- grid <- scalar <- curves <- dataset.
 """
 
 from .coords import Orientation, OutputFrame, output_frame, requested
+from .dataset import run_workspace, summarize_workspace
+from .grid import WorkspaceSpec, workspace_spec
 from .ik import (
     IKResult,
     UnreachableOrientationError,
@@ -35,6 +47,7 @@ __all__ = [
     "OutputFrame",
     "UnreachableOrientationError",
     "WorkingMode",
+    "WorkspaceSpec",
     "branch_label",
     "condition_numbers",
     "inverse_kinematics",
@@ -44,4 +57,7 @@ __all__ = [
     "output_jacobian",
     "parse_branch",
     "requested",
+    "run_workspace",
+    "summarize_workspace",
+    "workspace_spec",
 ]

@@ -7,8 +7,8 @@ rates and Omega the output map (:func:`spherikin.kinematics.velocity.output_map`
 output link's angular velocity relative to its reference, or the point's velocity), the
 joint rates of the motion with input rates thetadot_in solve ``[C; E] thetadot = [0;
 thetadot_in]``, so ``J = Omega [C; E]^-1 [0; I]``: its column i is the output velocity of
-the motion that turns input i alone at unit rate. Solved by the SVD of [C; E] (a
-least-squares solution where it is not square). Its condition number is the 2-norm one,
+the motion that turns input i alone at unit rate. Solved by LU (by the SVD, a
+least-squares solution, where [C; E] is exactly singular or not square). Its condition number is the 2-norm one,
 sigma_max / sigma_min of J, infinite where J loses rank (type I) or [C; E] does (type II).
 
 **A and B of dyad legs.** Leg i with joints a, m, t (base, middle, tip) gives
@@ -65,18 +65,36 @@ def output_jacobian(mech: Mechanism, axes: FloatArray) -> FloatArray:
         c = loop_equations(mech, good)
         e = np.broadcast_to(selector(mech, mech.inputs), (len(good), n_in, n_j))
         m = np.concatenate([c, e], axis=-2)
-        u, s, vt = np.linalg.svd(m, full_matrices=False)
-        rhs = np.zeros((m.shape[-2], n_in))
-        rhs[-n_in:] = np.eye(n_in)
-        singular = s[:, -1] <= SINGULAR_RATIO * s[:, 0]
-        if m.shape[-2] < n_j:  # fewer equations than joints: never a unique motion
-            singular[:] = True
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = np.einsum("nji,ni,nki,kc->njc", vt.transpose(0, 2, 1)[:, :, :s.shape[1]], 1.0 / s, u, rhs)
-        jac = np.einsum("nak,nkc->nac", output_map(mech, good), x)
+        x, singular = _input_motions(m, n_in)
+        jac = output_map(mech, good) @ x
         jac[singular] = np.nan
         out[ok] = jac
     return out.reshape(*batch, 3, n_in)
+
+
+def _input_motions(m: FloatArray, n_in: int) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """X with [C; E] X = [0; I] for a stack (N, R, J), and where [C; E] is singular.
+
+    A square stack is solved by LU; where one matrix of it is exactly singular, or it is
+    not square, by the SVD (the least-squares X; singular below :data:`SINGULAR_RATIO`).
+    """
+    n_rows, n_j = m.shape[-2:]
+    rhs = np.zeros((n_rows, n_in))
+    rhs[-n_in:] = np.eye(n_in)
+    if n_rows == n_j:
+        try:
+            x = np.linalg.solve(m, np.broadcast_to(rhs, (len(m), n_rows, n_in)))
+            return np.asarray(x, dtype=float), ~np.all(np.isfinite(x), axis=(-1, -2))
+        except np.linalg.LinAlgError:
+            pass
+    u, s, vt = np.linalg.svd(m, full_matrices=False)
+    singular = s[:, -1] <= SINGULAR_RATIO * s[:, 0]
+    if n_rows < n_j:  # fewer equations than joints: never a unique motion
+        singular[:] = True
+    # x = V S^-1 U^T [0; I]: U^T [0; I] is U's last n rows, transposed
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.swapaxes(vt, -1, -2) @ (np.swapaxes(u[:, -n_in:, :], -1, -2) / s[:, :, None])
+    return x, singular
 
 
 def condition_numbers(jac: FloatArray) -> FloatArray:
@@ -85,8 +103,7 @@ def condition_numbers(jac: FloatArray) -> FloatArray:
     Returns
     -------
     ndarray, shape (...)
-        Infinite where J is singular or undefined (NaN), NaN where the pose is NaN... see
-        :func:`output_jacobian` (a NaN J gives infinity).
+        Infinite where J is singular or not defined (a J with NaN, :func:`output_jacobian`).
     """
     jac = np.asarray(jac, dtype=float)
     flat = jac.reshape(-1, *jac.shape[-2:])
@@ -133,15 +150,17 @@ def leg_matrices(mech: Mechanism, plan: LegPlan, axes: FloatArray) -> tuple[Floa
             y = leg.middle if x == leg.base else leg.base
             p = axes[..., leg.tip, :]
             rows.append(axes[..., y, :])
-            diag.append(leg.signs[x] * np.linalg.det(np.stack([axes[..., x, :], p, axes[..., y, :]], axis=-2)))
+            with np.errstate(invalid="ignore"):
+                diag.append(leg.signs[x] * np.linalg.det(np.stack([axes[..., x, :], p, axes[..., y, :]], axis=-2)))
         else:
             y, z = (j for j in (leg.base, leg.middle, leg.tip) if j != x)
             yz = np.cross(axes[..., y, :], axes[..., z, :])
             rows.append(yz)
             diag.append(leg.signs[x] * np.sum(axes[..., x, :] * yz, axis=-1))
-    if plan.kind == "point":
-        p = axes[..., plan.tips[0], :]
-        det_a = np.linalg.det(np.stack([rows[0], rows[1], p], axis=-2))
-    else:
-        det_a = np.linalg.det(np.stack(rows, axis=-2))
+    with np.errstate(invalid="ignore"):  # NaN poses (not reachable) give NaN
+        if plan.kind == "point":
+            p = axes[..., plan.tips[0], :]
+            det_a = np.linalg.det(np.stack([rows[0], rows[1], p], axis=-2))
+        else:
+            det_a = np.linalg.det(np.stack(rows, axis=-2))
     return np.asarray(det_a), np.asarray(np.prod(np.stack(diag, axis=-1), axis=-1))

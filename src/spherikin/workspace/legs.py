@@ -253,6 +253,10 @@ def closure_reason(mech: Mechanism, leg: Leg, axes: FloatArray) -> str:
         keep = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_base))))
         return f"{nt} would be {span:.6g} degrees from {na}, but the link {leg.links[0]} keeps them {keep:.6g} apart"
     nm = mech.joints[leg.middle].name
+    if span < 1e-6 or span > 180.0 - 1e-6:
+        where = "meets" if span < 1e-6 else "is antipodal to"
+        return (f"{nt} {where} {na}: the circles of {nm} about them coincide or miss, so {nm} is nowhere or "
+                f"anywhere on a circle (a self-motion of the leg: a singular output)")
     p = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_base))))
     d = math.degrees(math.acos(max(-1.0, min(1.0, leg.cos_tip))))
     lo, hi = abs(p - d), min(p + d, 360.0 - p - d)
