@@ -49,6 +49,7 @@ __all__ = [
     "AssemblyError", "InputError", "Mechanism", "PathAnalysis", "PoseAnalysis", "PoseSolution", "SpecError",
     "SpherikinError", "__version__", "analyze", "builtin_names", "certify", "design", "ik", "load_mechanism",
     "map", "mechanism_as_dict", "mechanism_from_dict", "modes", "open_dataset", "optimize", "solve_pose", "sweep", "trace",
+    "workspace_map",
 ]
 
 
@@ -72,7 +73,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and editors: the same names, imported eagerly
     from .analysis import PathAnalysis, PoseAnalysis, analyze
-    from .api import design, ik, map, modes, open_dataset, optimize, sweep, trace
+    from .api import design, ik, map, modes, open_dataset, optimize, sweep, trace, workspace_map
     from .errors import AssemblyError, InputError, SpecError, SpherikinError
     from .model import Mechanism
     from .position import PoseSolution, solve_pose

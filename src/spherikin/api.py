@@ -437,4 +437,4 @@ def open_dataset(path: str | os.PathLike[str]) -> Any:
     return _open(path, lazy=True)
 
 
-__all__ = ["design", "ik", "map", "modes", "open_dataset", "optimize", "sweep", "trace"]
+__all__ = ["design", "ik", "map", "modes", "open_dataset", "optimize", "sweep", "trace", "workspace_map"]
