@@ -15,6 +15,9 @@ blocks and threads. The signed measures must be those of
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -276,3 +279,16 @@ def test_crossings_equal_the_reference(n: int, grid: tuple[int, ...]) -> None:
             assert np.max(np.abs(got - want)[ok] / scale[ok], initial=0.0) < 1e-13
     with pytest.raises(ValueError, match="1 to 3"):
         type_i_crossings(np.zeros((4, 3, 4)))
+
+
+def test_the_kernels_threads_sleep_between_kernels() -> None:
+    """Importing the compiled backends asks OpenMP for passive waiting (unless the
+    environment already chose): spinning threads would take the cores from the work
+    between a sweep's kernels."""
+    code = "import os; import spherikin.backends.jit; print(os.environ.get('OMP_WAIT_POLICY'))"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "PASSIVE"
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "ACTIVE"

@@ -15,6 +15,7 @@ relation's formulas in :mod:`spherikin.kinematics.singularity` (numba cannot cal
 from __future__ import annotations
 
 import math
+import os
 import weakref
 from collections.abc import Callable
 from contextlib import AbstractContextManager
@@ -28,6 +29,11 @@ from ..tolerances import SHELL_ATOL, TRIPLE_TOL
 MIN_BATCH = 2048
 #: Below this many poses the compiled kernels run on one thread (no thread start-up).
 SERIAL_BELOW = 512
+
+#: The kernels' OpenMP threads wait for the next kernel asleep (unless the environment
+#: says otherwise): libgomp's default spin burns milliseconds of every core after each
+#: parallel kernel, taken from the work between kernels (NumPy, the file's writes).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 try:  # numba is optional (the ``sweep`` extra)
     import numba as _nb
