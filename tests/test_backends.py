@@ -302,3 +302,22 @@ def test_the_kernel_cache_key_follows_its_helpers() -> None:
         digest.update((here / name).read_bytes())
     assert compiled_backend.HELPER_SOURCES == digest.hexdigest(), (
         "lanes.py or linalg.py changed: set compiled.HELPER_SOURCES to their new sha256")
+
+
+def test_auto_engine_counts_the_assembled_poses() -> None:
+    """engine="auto" takes the compiled kernel for at least MIN_BATCH assembled poses; a
+    batch as long but mostly unassembled goes to the reference alone (bit for bit)."""
+    mech = load_mechanism("four-bar")
+    rng = np.random.default_rng(2)
+    n = compiled_backend.MIN_BATCH + 100
+    axes = geometry.normalize(mech.axes + 0.05 * rng.normal(size=(n, *mech.axes.shape)))
+    sparse = axes.copy()
+    sparse[200:] = np.nan  # 200 assembled poses: the reference
+    auto = analyze_poses(mech, sparse, engine="auto", signed=True)
+    ref = analyze_poses(mech, sparse, engine="numpy", signed=True)
+    for key in ref:
+        np.testing.assert_array_equal(auto[key], ref[key], err_msg=key)
+    assert int(auto["assembled"].sum()) == 200
+    # all assembled: the compiled kernel (equal to the reference to rounding, not bit for bit)
+    _assert_equal_to_reference(mech, axes, "auto")
+    assert use_compiled(mech, n, "auto")
