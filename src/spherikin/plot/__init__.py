@@ -185,6 +185,10 @@ def write_dataset_figure(dataset: Any, out: str | Path, measure: str | None = No
         from .coupler import coupler_figure
 
         return save(coupler_figure(dataset), out)
+    from .workspace_view import is_workspace, workspace_figure
+
+    if is_workspace(dataset):  # spherikin workspace: polar tilt-and-torsion maps and the sphere view
+        return save(workspace_figure(dataset, measure=measure), out)
     return save(dataset_figure(dataset, measure=measure), out)
 
 
