@@ -198,3 +198,12 @@ def triple_normal(p: Any, q: Any, r: Any, out: Any) -> None:  # pragma: no cover
         out[0], out[1], out[2] = x / best, y / best, z / best
 
 
+def _install_pending() -> None:
+    """Install the notice the command line asked for before this module was imported."""
+    from .notice import PENDING
+
+    if PENDING:
+        on_compile(PENDING.pop())
+
+
+_install_pending()

@@ -136,9 +136,9 @@ def compile_notice(estimate: float | None = None) -> Callable[[Any], Any]:
 
 def install_compile_notice(estimate: float | None = None) -> None:
     """Announce each compilation of a kernel on a cold cache by :func:`compile_notice`."""
-    from ..backends.jit import on_compile
+    from ..backends.notice import request
 
-    on_compile(compile_notice(estimate))
+    request(compile_notice(estimate))
 
 
 @app.command("warm", hidden=True)

@@ -12,9 +12,10 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..errors import InputError
-from ..workspace import inverse_kinematics
-from ._app import MECH_HELP, app, check_tol, console, load, print_json
+from ._app import MECH_HELP, Lazy, app, check_tol, console, load, print_json
 from ._output import print_table
+
+_workspace = Lazy("spherikin.workspace")
 
 _AXIS_HELP = ("X,Y,Z: the tilt axis z' of the tilt-and-torsion angles (default: the sum of the output link's "
               "joint axes at the file's pose); for a point output, the pole of its azimuth and elevation.")
@@ -70,7 +71,7 @@ def ik_command(
     if len(given) != 1:
         raise InputError("ik: expected exactly one of --tt, --rotvec (an output link) or --direction (a point "
                          f"output), got {', '.join('--' + g for g in given) or 'none'}")
-    result = inverse_kinematics(mechanism, degrees=True, axis=_numbers(axis, "--axis", 3),
+    result = _workspace.inverse_kinematics(mechanism, degrees=True, axis=_numbers(axis, "--axis", 3),
                                 method="numeric" if numeric else "auto", tol=tol, **forms)  # type: ignore[arg-type]
     if json_out:
         print_json(result.as_dict())
