@@ -14,6 +14,7 @@ blocks and threads. The signed measures must be those of
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import subprocess
@@ -35,7 +36,7 @@ from spherikin.sweeps.measures import type_i_crossing
 pytestmark = pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed")
 
 if HAVE_NUMBA:
-    from spherikin.backends.angles import _wrap, angles_compiled
+    from spherikin.backends.angles import _wrap, angles_compiled, atan2_lane
     from spherikin.backends.crossing import type_i_crossings
 
 BUILTINS = sorted(builtin_names())
@@ -136,13 +137,34 @@ def test_one_block_and_many_give_the_same_bits() -> None:
         assert np.array_equal(part.points, whole.points[:, lo:lo + SERIAL_BELOW // 3], equal_nan=True)
 
 
-def test_wrap_is_the_references_wrap() -> None:
-    values = [0.0, -0.0, math.pi, -math.pi, math.nextafter(math.pi, 4), math.nextafter(-math.pi, -4), 3 * math.pi,
-              -3 * math.pi, 1e-300, 7.5, -7.5, 1e6, -1e6, math.inf, math.nan]
+def test_wrap_is_the_references_wrap_on_angles() -> None:
+    """On [-pi, pi] (the kernel's ψ before wrapping) and NaN, bit for bit."""
+    rng = np.random.default_rng(1)
+    values = [0.0, -0.0, math.pi, -math.pi, math.nextafter(math.pi, 0), math.nextafter(-math.pi, 0), 1e-300,
+              -1e-300, 1e-17, -1e-17, math.nan, *rng.uniform(-math.pi, math.pi, 2000)]
     for v in values:
-        with np.errstate(invalid="ignore"):
-            got, want = _wrap(v), wrap(v)
+        got, want = _wrap(v), wrap(v)
         assert (math.isnan(got) and math.isnan(want)) or got == want, v
+
+
+def test_the_kernels_atan2_is_maths_to_an_ulp() -> None:
+    rng = np.random.default_rng(6)
+    n = 20000
+    y = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
+    x = rng.normal(size=n) * np.exp(rng.uniform(-30, 30, n))
+    near = rng.choice([1.0, -1.0, 1 + 1e-15, 1 - 1e-15, 0.66, -0.66, 1 / 0.66, 0.0], n // 4)
+    x[: n // 4] = y[: n // 4] * near  # on and around the branches of the reduction
+    for a, b in zip(y, x):
+        got, want = atan2_lane(float(a), float(b)), math.atan2(float(a), float(b))
+        assert abs(got - want) <= math.ulp(want) + 1e-300, (a, b)
+    special = [0.0, -0.0, 1.0, -1.0, 1e-300, -1e-300, 3.0, -3.0, math.nan]
+    for a in special:
+        for b in special:
+            got, want = atan2_lane(a, b), math.atan2(a, b)
+            if math.isnan(want):
+                assert math.isnan(got), (a, b)
+            else:
+                assert abs(got - want) <= math.ulp(want) and math.copysign(1, got) == math.copysign(1, want), (a, b)
 
 
 def test_sweep_stores_the_references_angles_and_points(tmp_path) -> None:
@@ -292,3 +314,25 @@ def test_the_kernels_threads_sleep_between_kernels() -> None:
     env["OMP_WAIT_POLICY"] = "ACTIVE"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "ACTIVE"
+
+
+def test_the_unwritten_rows_of_a_file_are_the_complement_of_the_written() -> None:
+    from spherikin.sweeps.stream import _gaps
+
+    rng = np.random.default_rng(9)
+    for _ in range(3000):
+        n = int(rng.integers(1, 60))
+        written = []
+        for _ in range(int(rng.integers(0, 6))):
+            lo = int(rng.integers(0, n))
+            written.append((lo, int(rng.integers(lo, n + 1))))
+        done = np.zeros(n, dtype=bool)
+        for lo, hi in written:
+            done[lo:hi] = True
+        gaps = _gaps(written, n)
+        covered = np.zeros(n, dtype=bool)
+        for lo, hi in gaps:
+            assert 0 <= lo < hi <= n and not covered[lo:hi].any()
+            covered[lo:hi] = True
+        assert np.array_equal(covered, ~done)
+        assert all(b < c for (_, b), (c, _) in itertools.pairwise(gaps))  # apart and in order

@@ -12,7 +12,10 @@ the reference.
 
 :func:`angles_compiled` writes each quantity as one contiguous row over the poses, in
 radians or in degrees (multiplied by 180/pi as :func:`numpy.degrees` does), so that a
-sweep stores the rows as they are.
+sweep stores the rows as they are. The poses run in contiguous blocks over the threads,
+:data:`ANGLE_LANES` at a time with one pose per SIMD lane; the arctangent is
+:func:`atan2_lane` (Cephes' polynomial, within an ulp of :func:`math.atan2`, with no
+library call, so that the loops vectorise).
 """
 
 from __future__ import annotations
@@ -116,75 +119,136 @@ def point_tables(mech: Mechanism, points: Sequence[tuple[str, Any]]) -> tuple[ND
 
 
 @njit(inline="always")
-def _wrap(a: float) -> float:
-    """kinematics.angles.wrap: pi - mod(pi - a, 2 pi), with NumPy's floating mod."""
-    two_pi = 2.0 * math.pi
+def _wrap(a: float) -> float:  # pragma: no cover
+    """kinematics.angles.wrap (pi - mod(pi - a, 2 pi), NumPy's floating mod) of an angle
+    in [-pi, pi] or NaN, as a select: there pi - a is in [0, 2 pi] and its mod is itself
+    but at 2 pi."""
     t = math.pi - a
-    r = np.fmod(t, two_pi)
-    if r != 0.0:
-        if r < 0.0:
-            r += two_pi
+    return math.pi - (0.0 if t >= 2.0 * math.pi else t)
+
+
+#: Poses per lane block of :func:`_angle_block` (the innermost loops, vectorised).
+ANGLE_LANES = 64
+
+# atan on [0, 1] as in Cephes (S. L. Moshier): atan(x) = x + x z P(z) / Q(z), z = x^2,
+# after x -> (x - 1) / (x + 1) above 0.66; relative error below 2.2e-16.
+_P0, _P1, _P2, _P3, _P4 = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+                           -1.228866684490136173410e2, -6.485021904942025371773e1)
+_Q0, _Q1, _Q2, _Q3, _Q4 = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+                           4.853903996359136964868e2, 1.945506571482613964425e2)
+_PIO4 = 7.85398163397448309616e-1
+_PIO2 = 1.57079632679489661923e0
+_PI = 3.14159265358979323846e0
+#: pi / 2 - _PIO2: the bits of pi / 2 below a double's.
+_MOREBITS = 6.123233995736765886130e-17
+
+
+@njit(inline="always")
+def atan2_lane(y: float, x: float) -> float:  # pragma: no cover
+    """atan2(y, x) for finite y and x (NaN gives NaN), in (-pi, pi], with selects and
+    no library call, so that a loop of them vectorises; within a few units in the last
+    place of :func:`math.atan2` (``tests/test_angle_kernel.py``), signed zeros included.
+    """
+    ax, ay = abs(x), abs(y)
+    swap = ay > ax
+    big_side = ay if swap else ax
+    small_side = ax if swap else ay
+    t = small_side / big_side if big_side != 0.0 else 0.0  # in [0, 1]
+    upper = t > 0.66
+    u = (t - 1.0) / (t + 1.0) if upper else t
+    z = u * u
+    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
+    q = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
+    r = u * (z * p / q) + u
+    r = _PIO4 + (r + 0.5 * _MOREBITS) if upper else r  # atan(t)
+    neg = math.copysign(1.0, x) < 0.0
+    if swap:  # pi/2 -+ atan(|x| / |y|)
+        r = ((_PIO2 + r) if neg else (_PIO2 - r)) + _MOREBITS
     else:
-        r = 0.0
-    return math.pi - r
+        r = (_PI - r) + 2.0 * _MOREBITS if neg else r
+    return np.nan if (math.isnan(x) or math.isnan(y)) else math.copysign(r, y)
+
+
+@njit(inline="always")
+def _arc_angle(u0: float, u1: float, u2: float, a0: float, a1: float, a2: float, b0: float, b1: float,
+               b2: float) -> float:  # pragma: no cover
+    """The angle from r0 = a to r1 = b about u: atan2(u . (r0 x r1), r0 . r1 - (u . r0)(u . r1))."""
+    x0 = a1 * b2 - a2 * b1
+    x1 = a2 * b0 - a0 * b2
+    x2 = a0 * b1 - a1 * b0
+    s = u0 * x0 + u1 * x1 + u2 * x2
+    c = (a0 * b0 + a1 * b1 + a2 * b2) - (u0 * a0 + u1 * a1 + u2 * a2) * (u0 * b0 + u1 * b1 + u2 * b2)
+    return atan2_lane(s, c)
 
 
 @njit
 def _angle_block(lo: int, hi: int, axes: Any, ref0: Any, ref1: Any, fixed0: Any, out_joint: int, out_sign: float,
                  trans: Any, pairs: Any, coords: Any, scale: float, rows: Any, pts: Any) -> None:  # pragma: no cover
-    """Poses lo to hi: rows[0:J] the absolute angles, rows[J] ψ (where out_joint >= 0),
-    then the transmission angles; pts[k] the points; all times `scale`."""
+    """Poses lo to hi, :data:`ANGLE_LANES` at a time (one pose per SIMD lane): rows[0:J]
+    the absolute angles, rows[J] ψ (where out_joint >= 0), then the transmission
+    angles; pts[k] the points; all times `scale`."""
     n_j = axes.shape[1]
     n_t = trans.shape[0]
     n_p = pairs.shape[0]
     t0 = n_j + (1 if out_joint >= 0 else 0)
-    for e in range(lo, hi):
-        psi = np.nan
+    L = ANGLE_LANES
+    a = np.empty((n_j, 3, L))  # the block's axes, structure of arrays
+    rad = np.empty(L)
+    for start in range(lo, hi, L):
+        nl = min(L, hi - start)
+        for e in range(nl):
+            for j in range(n_j):
+                for i in range(3):
+                    a[j, i, e] = axes[start + e, j, i]
         for j in range(n_j):
-            u0, u1, u2 = axes[e, j, 0], axes[e, j, 1], axes[e, j, 2]
             k0, k1 = ref0[j], ref1[j]
-            if k0 >= 0:
-                a0, a1, a2 = axes[e, k0, 0], axes[e, k0, 1], axes[e, k0, 2]
+            row = rows[j, start:start + nl]
+            u = a[j]
+            if k1 < 0:
+                for e in range(nl):
+                    rad[e] = np.nan
+            elif k0 >= 0:
+                r, b = a[k0], a[k1]
+                for e in range(nl):
+                    rad[e] = _arc_angle(u[0, e], u[1, e], u[2, e], r[0, e], r[1, e], r[2, e], b[0, e], b[1, e],
+                                        b[2, e])
             else:
-                a0, a1, a2 = fixed0[j, 0], fixed0[j, 1], fixed0[j, 2]
-            if k1 >= 0:
-                b0, b1, b2 = axes[e, k1, 0], axes[e, k1, 1], axes[e, k1, 2]
-                # angle from r0 to r1 about u: atan2(u . (r0 x r1), r0 . r1 - (u . r0)(u . r1))
-                x0 = a1 * b2 - a2 * b1
-                x1 = a2 * b0 - a0 * b2
-                x2 = a0 * b1 - a1 * b0
-                s = u0 * x0 + u1 * x1 + u2 * x2
-                c = (a0 * b0 + a1 * b1 + a2 * b2) - (u0 * a0 + u1 * a1 + u2 * a2) * (u0 * b0 + u1 * b1 + u2 * b2)
-                ang = math.atan2(s, c)
-            else:
-                ang = np.nan
-            rows[j, e] = ang * scale
+                f0, f1, f2 = fixed0[j, 0], fixed0[j, 1], fixed0[j, 2]
+                b = a[k1]
+                for e in range(nl):
+                    rad[e] = _arc_angle(u[0, e], u[1, e], u[2, e], f0, f1, f2, b[0, e], b[1, e], b[2, e])
+            for e in range(nl):
+                row[e] = rad[e] * scale
             if j == out_joint:
-                psi = ang
-        if out_joint >= 0:
-            rows[n_j, e] = _wrap(out_sign * psi) * scale
+                psi = rows[n_j, start:start + nl]
+                for e in range(nl):
+                    psi[e] = _wrap(out_sign * rad[e]) * scale
         for t in range(n_t):
-            rows[t0 + t, e] = abs(rows[trans[t], e])
+            src, dst = rows[trans[t], start:start + nl], rows[t0 + t, start:start + nl]
+            for e in range(nl):
+                dst[e] = abs(src[e])
         for k in range(n_p):
             c0, c1, c2 = coords[k, 0], coords[k, 1], coords[k, 2]
             ia = pairs[k, 0]
             if ia < 0:
-                pts[k, e, 0], pts[k, e, 1], pts[k, e, 2] = c0, c1, c2
+                for e in range(nl):
+                    pts[k, start + e, 0], pts[k, start + e, 1], pts[k, start + e, 2] = c0, c1, c2
                 continue
-            ib = pairs[k, 1]
-            u0, u1, u2 = axes[e, ia, 0], axes[e, ia, 1], axes[e, ia, 2]
-            v0, v1, v2 = axes[e, ib, 0], axes[e, ib, 1], axes[e, ib, 2]
-            w0 = u1 * v2 - u2 * v1
-            w1 = u2 * v0 - u0 * v2
-            w2 = u0 * v1 - u1 * v0
-            nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-            w0, w1, w2 = w0 / nw, w1 / nw, w2 / nw
-            e0 = w1 * u2 - w2 * u1
-            e1 = w2 * u0 - w0 * u2
-            e2 = w0 * u1 - w1 * u0
-            pts[k, e, 0] = u0 * c0 + e0 * c1 + w0 * c2
-            pts[k, e, 1] = u1 * c0 + e1 * c1 + w1 * c2
-            pts[k, e, 2] = u2 * c0 + e2 * c1 + w2 * c2
+            u, v = a[ia], a[pairs[k, 1]]
+            for e in range(nl):
+                u0, u1, u2 = u[0, e], u[1, e], u[2, e]
+                v0, v1, v2 = v[0, e], v[1, e], v[2, e]
+                w0 = u1 * v2 - u2 * v1
+                w1 = u2 * v0 - u0 * v2
+                w2 = u0 * v1 - u1 * v0
+                nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+                w0, w1, w2 = w0 / nw, w1 / nw, w2 / nw
+                e0 = w1 * u2 - w2 * u1
+                e1 = w2 * u0 - w0 * u2
+                e2 = w0 * u1 - w1 * u0
+                pts[k, start + e, 0] = u0 * c0 + e0 * c1 + w0 * c2
+                pts[k, start + e, 1] = u1 * c0 + e1 * c1 + w1 * c2
+                pts[k, start + e, 2] = u2 * c0 + e2 * c1 + w2 * c2
 
 
 @njit(parallel=True)
@@ -271,5 +335,5 @@ def angles_compiled(mech: Mechanism, axes: FloatArray, points: Sequence[tuple[st
                           pts.reshape(len(points), *batch, 3))
 
 
-__all__ = ["ANGLE_BLOCK", "AngleTables", "CompiledAngles", "angle_kernel", "angle_tables", "angles_compiled",
-           "point_tables"]
+__all__ = ["ANGLE_BLOCK", "ANGLE_LANES", "AngleTables", "CompiledAngles", "angle_kernel", "angle_tables",
+           "angles_compiled", "atan2_lane", "point_tables"]

@@ -44,6 +44,21 @@ def _netcdf4() -> Any:
     return netCDF4
 
 
+def _gaps(written: Sequence[tuple[int, int]], n: int) -> list[tuple[int, int]]:
+    """The rows of 0 to `n` outside the intervals `written` (lo, hi), as intervals."""
+    gaps: list[tuple[int, int]] = []
+    at = 0
+    for lo, hi in sorted(written):
+        if hi <= lo:
+            continue
+        if lo > at:
+            gaps.append((at, min(lo, n)))
+        at = max(at, hi)
+    if at < n:
+        gaps.append((at, n))
+    return [(a, b) for a, b in gaps if b > a]
+
+
 class GridFile:
     """The NetCDF file of one sweep or map, open for writing.
 
@@ -203,22 +218,22 @@ class GridFile:
     def _fill_unwritten(self) -> None:
         """Write the fill values of the integer and boolean variables into the rows
         never written (the float variables have a NaN fill of their own)."""
-        n0 = self.layout.shape[0]
-        done = np.zeros(n0, dtype=bool)
-        for lo, hi in self.written:
-            done[lo:hi] = True
-        d = np.diff(np.concatenate([[0], (~done).astype(np.int8), [0]]))
-        gaps = [(int(a), int(b)) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1))]
+        gaps = _gaps(self.written, self.layout.shape[0])
         for v in self.layout.variables:
-            if v.dtype == "float64":
+            if v.dtype == "float64" or not gaps:
                 continue
+            var = self.nc.variables[v.name]
+            chunking = var.chunking()
+            step = int(chunking[0]) if isinstance(chunking, list) else 1 << 16
             for lo, hi in gaps:
-                for start in range(int(lo), int(hi), 1 << 16):
-                    stop = min(int(hi), start + (1 << 16))
+                start = lo
+                while start < hi:  # whole chunks of the file where they can be
+                    stop = min(hi, (start // step + 1) * step)
                     shape = (stop - start, *(3 if dim == "xyz" else self.layout.shape[self.layout.dims.index(dim)]
                                             for dim in v.dims[1:]))
                     fill = np.int8(v.fill) if v.dtype == "bool" else v.fill
-                    self.nc.variables[v.name][start:stop] = np.full(shape, fill, dtype=_NP_TYPES[v.dtype])
+                    var[start:stop] = np.full(shape, fill, dtype=_NP_TYPES[v.dtype])
+                    start = stop
 
     def read(self, names: Sequence[str], rows: slice) -> dict[str, NDArray[Any]]:
         """Rows of variables, as arrays (booleans as bool, floats with NaN)."""
