@@ -196,6 +196,150 @@ def single_call_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines + [""]
 
 
+# ---------------------------------------------------------------------- the user's path: the command line
+def run_command(args: list[str]) -> dict[str, float]:
+    """One ``spherikin`` command in a fresh process: its wall time, CPU time (user +
+    system, all threads) and peak resident memory (kB), from the child's own rusage."""
+    import sys
+
+    exe = Path(sys.executable).with_name("spherikin")
+    argv = [str(exe), *args] if exe.exists() else [sys.executable, "-c",
+                                                    "import sys; from spherikin.cli import main; sys.exit(main())",
+                                                    *args]
+    t0 = time.perf_counter()
+    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _pid, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - t0
+    if child.stderr is not None:
+        child.stderr.close()
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"spherikin {' '.join(args)} failed (status {status})")
+    return {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "rss_kb": float(usage.ru_maxrss)}
+
+
+def best_command(args: list[str], repeats: int) -> dict[str, float]:
+    """The best wall and best CPU time of `repeats` runs, and the largest peak memory."""
+    runs = [run_command(args) for _ in range(repeats)]
+    return {"wall": min(r["wall"] for r in runs), "cpu": min(r["cpu"] for r in runs),
+            "rss_kb": max(r["rss_kb"] for r in runs)}
+
+
+def kernel_alone(mech: object, vec: np.ndarray) -> dict[str, float]:
+    """``analyze_poses(mech, axes, engine="compiled")`` on the closed-form poses of the
+    input vectors `vec` (the poses of the sweep), best of 3 (the poses are not timed)."""
+    axes, _ = sw.Poser(mech).poses(vec)
+    sw.analyze_poses(mech, axes[:4096], engine="compiled")
+    wall, cpu = best(lambda: sw.analyze_poses(mech, axes, engine="compiled"))
+    return {"n": float(len(axes.reshape(-1, *axes.shape[-2:]))), "wall": wall, "cpu": cpu}
+
+
+def bench_cli_sweep(samples: tuple[int, int] = (1_000_000, 4_000_000), repeats: int = 2) -> dict[str, Any]:
+    """``spherikin sweep four-bar --input A=0:360:STEP --out FILE --no-progress`` for two
+    numbers of samples; their difference (start-up, imports and the located poses cancel)
+    against the kernel alone on the poses of the larger one."""
+    import tempfile
+
+    from spherikin.sweeps.grid import input_vectors
+
+    mech = load_mechanism("four-bar")
+    out: dict[str, Any] = {"runs": []}
+    with tempfile.TemporaryDirectory(prefix="spherikin-bench-") as tmp:
+        for n in samples:
+            step = 360.0 / n
+            spec = sw.spec_from_ranges({"A": (0.0, 360.0, step)})
+            args = ["sweep", "four-bar", "--input", f"A=0:360:{step:g}", "--out", f"{tmp}/s.nc", "--no-progress"]
+            run = best_command(args, repeats)
+            run["n"] = float(spec.shape[0])
+            run["step"] = step
+            out["runs"].append(run)
+        out["kernel"] = kernel_alone(mech, input_vectors(mech, spec))
+    small, large = out["runs"]
+    dn = large["n"] - small["n"]
+    out["rate_wall"] = dn / (large["wall"] - small["wall"])
+    out["rate_cpu"] = dn / (large["cpu"] - small["cpu"])
+    out["kernel_rate_wall"] = out["kernel"]["n"] / out["kernel"]["wall"]
+    out["kernel_rate_cpu"] = out["kernel"]["n"] / out["kernel"]["cpu"]
+    return out
+
+
+def bench_cli_map(repeats: int = 2) -> dict[str, Any]:
+    """The 5R's 1001 x 1001 map with its curves: ``spherikin map 5r --input A1=-60:60:0.12
+    --input A2=-60:60:0.12 --out FILE --no-progress`` in a fresh process, and
+    :func:`spherikin.sweeps.run` in this process (to a file, the kernels' caches loaded),
+    against the kernel alone on the map's poses."""
+    import tempfile
+
+    from spherikin.sweeps.grid import input_vectors
+
+    mech = load_mechanism("5r")
+    ranges = {"A1": (-60.0, 60.0, 0.12), "A2": (-60.0, 60.0, 0.12)}
+    spec = sw.spec_from_ranges(ranges)
+    out: dict[str, Any] = {"shape": spec.shape}
+    with tempfile.TemporaryDirectory(prefix="spherikin-bench-") as tmp:
+        args = ["map", "5r", "--input", "A1=-60:60:0.12", "--input", "A2=-60:60:0.12", "--out", f"{tmp}/m.nc",
+                "--no-progress"]
+        out["cli"] = best_command(args, repeats)
+        sw.run(mech, sw.spec_from_ranges({"A1": (-10, 10, 0.5), "A2": (-10, 10, 0.5)}))  # load the caches
+        found: dict[str, Any] = {}
+
+        def in_process() -> None:
+            path = Path(tmp) / "inproc.nc"
+            if path.exists():
+                path.unlink()
+            found["ds"] = sw.run(mech, spec, path, curves=True)
+
+        wall, cpu = best(in_process, repeats)
+        out["in_process"] = {"wall": wall, "cpu": cpu, "curves": len(np.unique(found["ds"]["curve_id"].values))}
+        found.clear()
+    out["kernel"] = kernel_alone(mech, input_vectors(mech, spec))
+    return out
+
+
+def cli_path_lines(sweep: dict[str, Any], grid: dict[str, Any]) -> list[str]:
+    """The tables of :func:`bench_cli_sweep` and :func:`bench_cli_map`."""
+    small, large = sweep["runs"]
+    ratio_wall = sweep["rate_wall"] / sweep["kernel_rate_wall"]
+    ratio_cpu = sweep["rate_cpu"] / sweep["kernel_rate_cpu"]
+    lines = [
+        "## The command line",
+        "",
+        "A fresh process per command (best of the repeats; CPU = user + system of all threads; memory =",
+        "peak resident set). The sweep's rate is that of the difference of two sizes (start-up, imports,",
+        "the located poses cancel); the kernel alone is `analyze_poses(mech, axes, engine=\"compiled\")`",
+        "on the poses of the larger sweep.",
+        "",
+        "| run | samples | wall time | CPU time | peak memory |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in (small, large):
+        lines.append(f"| `spherikin sweep four-bar --input A=0:360:{r['step']:g}` | {int(r['n']):,} | {r['wall']:.2f} s | "
+                     f"{r['cpu']:.2f} s | {r['rss_kb'] / 1024:,.0f} MB |")
+    k = sweep["kernel"]
+    lines += [
+        f"| kernel alone, the same poses | {int(k['n']):,} | {k['wall']:.2f} s | {k['cpu']:.2f} s | |",
+        "",
+        "| rate | command line (difference) | kernel alone | command line / kernel | target | verdict |",
+        "| --- | --- | --- | --- | --- | --- |",
+        (f"| samples per second (wall) | {sweep['rate_wall']:,.0f} | {sweep['kernel_rate_wall']:,.0f} | "
+         f"{ratio_wall:.0%} | >= 80 % | {verdict(ratio_wall, 0.8)} |"),
+        (f"| samples per CPU second | {sweep['rate_cpu']:,.0f} | {sweep['kernel_rate_cpu']:,.0f} | {ratio_cpu:.0%} | | |"),
+        "",
+        "| 5R map with its curves | grid | wall time | CPU time | peak memory | target | verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    side = " x ".join(str(s) for s in grid["shape"])
+    c, p, k = grid["cli"], grid["in_process"], grid["kernel"]
+    lines += [
+        (f"| `spherikin map 5r --input A1=-60:60:0.12 --input A2=-60:60:0.12` | {side} | {c['wall']:.2f} s | "
+         f"{c['cpu']:.2f} s | {c['rss_kb'] / 1024:,.0f} MB | < 2 s | {verdict(c['wall'], 2.0, higher=False)} |"),
+        (f"| `sweeps.run(..., curves=True)` in process ({p['curves']} curves) | {side} | {p['wall']:.2f} s | "
+         f"{p['cpu']:.2f} s | | < 1 s | {verdict(p['wall'], 1.0, higher=False)} |"),
+        f"| kernel alone, the map's poses | {side} | {k['wall']:.2f} s | {k['cpu']:.2f} s | | | |",
+        "",
+    ]
+    return lines
+
+
 def machine() -> str:
     def sh(cmd: list[str]) -> str:
         try:
@@ -227,6 +371,8 @@ def main() -> None:
     mp = bench_map(side)
     bl = baseline(nb)
     single = bench_single_calls(200 if args.quick else 2000)
+    cli_sweep = bench_cli_sweep((20_000, 80_000) if args.quick else (1_000_000, 4_000_000))
+    cli_map = bench_cli_map(1 if args.quick else 2)
     rate_wall, rate_cpu = fb["n"] / fb["wall"], fb["n"] / fb["cpu"]
     pipeline_wall = fb["n"] / (fb["wall"] + fb["poses_wall"])
     base_rate = bl["n"] / bl["wall"]
@@ -272,6 +418,7 @@ def main() -> None:
         f"The baseline's ratios agree with the batched ones to {bl['check']:.1e}.",
         "",
         *single_call_lines(single),
+        *cli_path_lines(cli_sweep, cli_map),
     ]
     notes = (HERE / "NOTES.md").read_text() if (HERE / "NOTES.md").exists() else ""
     (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + notes)
