@@ -119,12 +119,11 @@ class GridFile:
                     xyz[i] = c
             chunk = [max(1, min(rows_per_chunk, layout.shape[0]))] + list(layout.shape[1:])
             for a in layout.axes:
-                var = nc.createVariable(a.name, "f8", (a.name,), chunksizes=(min(len(a.degrees), 1 << 20),))
+                n = a.size
+                var = nc.createVariable(a.name, "f8", (a.name,), chunksizes=(min(n, 1 << 20),))
                 var.setncatts(layout.coordinate_attrs(a.name))
-                n = len(a.degrees)
                 for lo in range(0, n, 1 << 20):
-                    hi = min(n, lo + (1 << 20))
-                    var[lo:hi] = a.start + a.step * np.arange(lo, hi)
+                    var[lo:min(n, lo + (1 << 20))] = a.degrees_of(slice(lo, lo + (1 << 20)))
             for v in layout.variables:
                 sizes = [*chunk, 3] if "xyz" in v.dims else chunk
                 fill = np.nan if v.dtype == "float64" else False
