@@ -15,8 +15,8 @@ Seeds are the grid edges where a function changes sign; from each seed not yet o
 traced curve, :func:`spherikin.sweeps.curves.trace_curve` follows the curve. An output
 link's curves are traced in the plane (x, y) = theta (cos phi, sin phi) of the polar map
 (smooth through zero tilt), a point output's in (azimuth, elevation). A type I point is
-then moved along the gradient of D onto the fold's side (-1e-13 <= D <= 0, within 1e-12
-of the curve), where the closed form takes the touching leg: det B is 0 there to rounding.
+then moved along the gradient of D onto the fold's side (-1e-13 <= D <= -1e-14, within
+1e-12 of the curve), where the closed form takes the touching leg: det B is 0 there to rounding.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from ..sweeps.curves import trace_curve
 from ..sweeps.locate import Unassembled
@@ -38,7 +38,7 @@ from .scalar import ScalarLegs
 
 FloatArray = NDArray[np.float64]
 
-#: The fold's side a type I point is put on: -FOLD_SIDE <= D <= 0.
+#: The fold's side a type I point is put on: -FOLD_SIDE <= D <= -FOLD_SIDE / 10.
 FOLD_SIDE = 1e-13
 
 
@@ -206,10 +206,11 @@ def _root_on_edge(g: Callable[[FloatArray], float], charts: Charts, seed: Seed) 
 
 
 def _to_fold_side(g: Callable[[FloatArray], float], p: FloatArray, scale: float) -> FloatArray:
-    """Move a point of a type I curve so that -FOLD_SIDE <= D <= 0 (Newton on D)."""
+    """Move a point of a type I curve so that -FOLD_SIDE <= D <= -FOLD_SIDE / 10 (Newton on D), a
+    margin that the rounding of the file's degrees (about 1e-15 in D) does not cross."""
     for _ in range(8):
         d = g(p)
-        if not math.isfinite(d) or -FOLD_SIDE <= d <= 0.0:
+        if not math.isfinite(d) or -FOLD_SIDE <= d <= -0.1 * FOLD_SIDE:  # a margin for the file's rounding
             return p
         eps = 1e-7 * scale
         grad = np.array([(g(p + e) - g(p - e)) / (2 * eps) for e in (np.array([eps, 0.0]), np.array([0.0, eps]))])
@@ -361,9 +362,10 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
 
     Rays from home at `n_rays` azimuths (bearings) are sampled at the grid's radial step up
     to its largest radius; on each ray the first change of the sign of det A or of a leg's D,
-    or of the reach, is located by bisection (to 1e-15 rad); the smallest over the rays,
-    over the points of the mode's traced curves and over the self-motion points is
-    returned (the grid's largest radius where nothing bounds it).
+    or of the reach, is located by bisection (to 1e-15 rad); about each ray whose radius is
+    a local minimum the bearing is refined (Brent's bounded minimisation, to 1e-12 rad); the
+    smallest over the rays, over the points of the mode's traced curves and over the
+    self-motion points is returned (the grid's largest radius where nothing bounds it).
     """
     polar = ev.plan.kind == "orientation"
     top = math.radians(spec.radial.stop if polar else 180.0)
@@ -406,6 +408,19 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
             same = ok_mid[pick, hit_m] & np.all(s_mid[pick, hit_m] == ref[hit_m], axis=-1)
             lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
         np.minimum.at(best, hit_m, lo)
+        # the rays are a degree apart: refine each mode's smallest radii over the bearing
+        span = 2 * math.pi / n_rays
+        scalar = ScalarLegs(ev)
+        for m in range(n_modes):
+            radius = np.full(n_rays, top)
+            radius[hit_b[hit_m == m]] = lo[hit_m == m]
+            low = (radius <= np.roll(radius, 1)) & (radius <= np.roll(radius, -1)) & (radius < top)
+            for k in np.flatnonzero(low & (radius <= radius.min() + span)):
+                def along(b: float, m: int = m) -> float:
+                    return _ray_radius(scalar, ev, spec.modes[m], ref[m], radii, b)
+                found = minimize_scalar(along, bounds=(bearings[k] - span, bearings[k] + span), method="bounded",
+                                        options={"xatol": 1e-12})
+                best[m] = min(best[m], float(found.fun), float(radius[k]))
     charts = Charts(ev, spec)
     for curve in curves:
         if not len(curve.points):
@@ -419,6 +434,36 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
         best = np.minimum(best, float(_radius(ev, charts, charts.to_plane(p.chart)[None])[0]))
     best[home_bad] = 0.0
     return [float(b) for b in best]
+
+
+def _ray_radius(scalar: ScalarLegs, ev: Evaluator, branch: tuple[int, ...], ref: FloatArray, radii: FloatArray,
+                beta: float) -> float:
+    """The radius of the first change along the ray of bearing `beta` (plain floats), by
+    bisection to 1e-15 rad; the last radius where nothing changes."""
+    p0, y2, z2 = (tuple(float(c) for c in col) for col in ev.frame.basis.T)
+
+    def same(r: float) -> bool:
+        if scalar.point:
+            cb, sb, cr, sr = math.cos(beta), math.sin(beta), math.cos(r), math.sin(r)
+            sols = scalar.solve(tuple(cr * p0[i] + sr * (cb * y2[i] + sb * z2[i]) for i in range(3)))  # type: ignore[arg-type]
+        else:
+            sols = scalar.solve(scalar.target(r, beta))
+        if any(sol is not None and math.isnan(sol[2][0]) for sol in sols):
+            return False
+        det_a = scalar.det_a(sols, branch)
+        signs = [0.0 if math.isnan(det_a) else math.copysign(1.0, det_a) if det_a else 0.0]
+        signs += [0.0 if sol is None or math.isnan(sol[4]) else (math.copysign(1.0, sol[4]) if sol[4] else 0.0)
+                  for sol in sols]
+        return bool(np.all(np.asarray(signs) == ref))
+
+    for i in range(1, len(radii)):
+        if not same(float(radii[i])):
+            lo, hi = float(radii[i - 1]), float(radii[i])
+            for _ in range(56):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if same(mid) else (lo, mid)
+            return lo
+    return float(radii[-1])
 
 
 def _radius(ev: Evaluator, charts: Charts, plane: FloatArray) -> FloatArray:
