@@ -123,8 +123,7 @@ def workspace_spec(mech: Mechanism, *, tilt: Sequence[float] | None = None, azim
     numeric = [leg for leg in plan.legs if leg.kind == "numeric"]
     if numeric:
         raise InputError(f"the workspace grid solves legs in closed form (dyads, rigid legs); "
-                         f"{numeric[0].describe(mech)} is not one: solve single orientations with `spherikin ik`",
-                         "mech")
+                         f"{numeric[0].describe(mech)} is not one: solve single orientations with `spherikin ik`")
     az = _axis("azimuth", azimuth if azimuth is not None else (-180.0, 180.0, 2.0), -1e6, 1e6)
     if plan.kind == "point":
         if tilt is not None or torsion is not None:

@@ -132,13 +132,13 @@ def leg_plan(mech: Mechanism) -> LegPlan:
     Raises
     ------
     InputError
-        ``argument`` "mech": the output's reference is not the frame, or some links are
+        The output's reference is not the frame, or some links are
         not on a chain from the frame to the output (the output does not fix them).
     """
     frame, out = mech.frame, mech.output
     if out.reference != frame:
         raise InputError(f"the output's reference must be the frame {frame!r} for the inverse kinematics and the "
-                         f"workspace, got {out.reference!r}", "mech")
+                         f"workspace, got {out.reference!r}")
     point = None if out.point is None else mech.joint_index[out.point]
     kind = "orientation" if point is None else "point"
     removed = {frame} if point is not None else {frame, out.link}
@@ -179,7 +179,7 @@ def _leg(mech: Mechanism, number: int, links: tuple[str, ...], point: int | None
     if not on_frame or not at_tip:
         what = "the frame" if not on_frame else "the output"
         raise InputError(f"the links {', '.join(links)} are not on a chain from the frame to the output (they do "
-                         f"not reach {what}): the output does not fix their pose", "mech")
+                         f"not reach {what}): the output does not fix their pose")
     inputs = tuple(n for n in mech.inputs if mech.joint_index[n] in joints)
     axes = mech.axes
     if len(links) == 1 and len(joints) == 2 and len(on_frame) == 1 and len(at_tip) == 1:
@@ -310,7 +310,7 @@ def numeric_solutions(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatA
     Raises
     ------
     InputError
-        ``argument`` "mech", where the output does not fix the leg (its solutions form a
+        Where the output does not fix the leg (its solutions form a
         continuum).
     """
     from scipy.optimize import least_squares
@@ -365,7 +365,7 @@ def numeric_solutions(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatA
             break
     if found and min(free) > 0:
         raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free)} degree(s) of "
-                         "freedom", "mech")
+                         "freedom")
     found.sort(key=lambda item: tuple(np.round(item[1], 9)))
     return [ax for ax, _ in found]
 
