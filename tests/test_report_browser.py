@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import spherikin
+
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = [
     "--no-sandbox",
@@ -118,6 +120,11 @@ def test_play_advances_the_pose_and_pause_stops_it(reports, browser):
     value0 = page.input_value("#in-A")
     xs0 = _trace(page, 1)
     assert angle0 == "A = +0.0°" and page.text_content("#play").startswith("▶ play")
+    # the absolute joint angle beside the offset: the four-bar's file has the crank at 30 degrees
+    from spherikin.kinematics.angles import absolute_at_file
+
+    a0 = math.degrees(absolute_at_file(spherikin.load_mechanism("four-bar"), "A"))
+    assert page.text_content("#absolute") == f"absolute A {a0:+.1f}°"
     page.click("#play")
     assert page.text_content("#play").startswith("❚❚ pause")
     page.wait_for_function(f"document.getElementById('in-A').value !== {value0!r}")

@@ -119,6 +119,7 @@ button:hover { background: #e9eef5; }
 #play { min-width: 7.5em; }
 .status-line { margin: 6px 0 0; display: flex; flex-wrap: wrap; gap: 4px 12px; align-items: center; }
 #angle { font-weight: bold; }
+#absolute { color: #555; margin: 0 0.6em; }
 #status { padding: 0.25em 0.7em; border-radius: 6px; color: white; }
 .views { display: grid; grid-template-columns: minmax(0, 1fr); gap: 12px; margin-top: 8px; }
 .plot { width: 100%; min-width: 0; }
@@ -161,7 +162,7 @@ def _controls(mech: Mechanism, sets: list[FrameSet]) -> str:
         '<div id="controls"><div class="inputs">' + "".join(rows)
         + '<div class="buttons"><button id="play" type="button" aria-pressed="false">▶ play</button>'
         + f'<label class="muted">speed <select id="speed">{speeds}</select></label></div></div>'
-        + '<p class="status-line"><span id="angle"></span><span id="status"></span></p></div>'
+        + '<p class="status-line"><span id="angle"></span><span id="absolute"></span><span id="status"></span></p></div>'
     )
 
 

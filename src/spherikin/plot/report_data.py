@@ -234,6 +234,7 @@ def structure(mech: Mechanism, view: FloatArray) -> dict[str, Any]:
     return {
         "name": mech.name or "mechanism",
         "inputs": list(mech.inputs),
+        "absolute_at_file": {n: _at_file_deg(mech, n) for n in mech.inputs},
         "links": links,
         "joints": [{"name": j.name, "type": j.type, "links": [index[n] for n in j.links]} for j in mech.joints],
         "sliders": sliders,
@@ -306,3 +307,13 @@ def shade(fs: FrameSet) -> tuple[NDArray[np.uint8], float, float]:
 
 __all__ = ["MISSING", "QUANT", "b64", "block_points", "dequantize", "pole_list", "quantize", "run_lengths",
            "secondary_poles", "set_data", "shade", "status_codes", "stored", "structure"]
+
+
+def _at_file_deg(mech: Mechanism, name: str) -> float | None:
+    """An input's absolute joint angle at the file's pose, degrees (None: undefined)."""
+    import math
+
+    from ..kinematics.angles import absolute_at_file
+
+    a0 = absolute_at_file(mech, name)
+    return math.degrees(a0) if math.isfinite(a0) else None

@@ -132,6 +132,18 @@ SCRIPT = r"""
     if (/^-0\.0+$/.test(s)) { s = s.slice(1); }
     return (s.charAt(0) === "-" ? "" : "+") + s + "°";
   }
+  function absolute(f) {
+    // each moving input's absolute joint angle (the angle between its arcs), beside the offset
+    var parts = [];
+    Object.keys(f.values).forEach(function (n) {
+      var a0 = S.absolute_at_file ? S.absolute_at_file[n] : null;
+      if (a0 === null || a0 === undefined) { return; }
+      var a = f.values[n] + a0;
+      a = a - 360 * Math.floor((a + 180) / 360);
+      parts.push(n + " " + deg(a));
+    });
+    return parts.length ? "absolute " + parts.join(", ") : "";
+  }
   function fix3(r) { var s = r.toFixed(3); return /^-0\.0+$/.test(s) ? s.slice(1) : s; }
   function pose(set, idx) {
     var k = flat(set, idx), code = set.codes[k], f = {set: set.index, index: idx.slice(), code: code};
@@ -265,6 +277,7 @@ SCRIPT = r"""
   function sliderOf(n) { return document.getElementById("in-" + n); }
   function show(f) {
     document.getElementById("angle").textContent = f.angle;
+    document.getElementById("absolute").textContent = absolute(f);
     var st = document.getElementById("status");
     st.textContent = f.text; st.style.background = f.color; st.setAttribute("data-type", f.type);
     S.inputs.forEach(function (n) {
