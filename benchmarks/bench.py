@@ -197,24 +197,33 @@ def single_call_lines(rows: list[dict[str, Any]]) -> list[str]:
 
 
 # ---------------------------------------------------------------------- the user's path: the command line
+#: Spawns a command, waits for it and prints its wall time, CPU time, peak memory and
+#: status: a small process between this one and the command, so that the command's peak
+#: memory is its own (a child spawned from this process would count this one's pages).
+_LAUNCHER = """import json, os, sys, time
+quiet = [(os.POSIX_SPAWN_OPEN, 1, os.devnull, os.O_WRONLY, 0), (os.POSIX_SPAWN_OPEN, 2, os.devnull, os.O_WRONLY, 0)]
+t0 = time.perf_counter()
+pid = os.posix_spawn(sys.argv[1], sys.argv[1:], os.environ, file_actions=quiet)
+_, status, usage = os.wait4(pid, 0)
+print(json.dumps([time.perf_counter() - t0, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, status]))
+"""
+
+
 def run_command(args: list[str]) -> dict[str, float]:
     """One ``spherikin`` command in a fresh process: its wall time, CPU time (user +
-    system, all threads) and peak resident memory (kB), from the child's own rusage."""
+    system, all threads) and peak resident memory (kB), from the command's own rusage."""
+    import json
     import sys
 
     exe = Path(sys.executable).with_name("spherikin")
     argv = [str(exe), *args] if exe.exists() else [sys.executable, "-c",
                                                     "import sys; from spherikin.cli import main; sys.exit(main())",
                                                     *args]
-    t0 = time.perf_counter()
-    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _pid, status, usage = os.wait4(child.pid, 0)
-    wall = time.perf_counter() - t0
-    if child.stderr is not None:
-        child.stderr.close()
+    done = subprocess.run([sys.executable, "-c", _LAUNCHER, *argv], capture_output=True, text=True, check=True)
+    wall, cpu, rss, status = json.loads(done.stdout.strip().splitlines()[-1])
     if os.waitstatus_to_exitcode(status) != 0:
         raise RuntimeError(f"spherikin {' '.join(args)} failed (status {status})")
-    return {"wall": wall, "cpu": usage.ru_utime + usage.ru_stime, "rss_kb": float(usage.ru_maxrss)}
+    return {"wall": wall, "cpu": cpu, "rss_kb": float(rss)}
 
 
 def best_command(args: list[str], repeats: int) -> dict[str, float]:
