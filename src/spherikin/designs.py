@@ -365,10 +365,6 @@ def _store(ds: Any, spec: DesignSpec, rows: list[dict[str, Any]]) -> None:
                 ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
 
 
-def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
-    return runner.dask_client(scheduler)
-
-
 def run_design(
     mech: Mechanism,
     spec: DesignSpec,
@@ -450,7 +446,7 @@ def _on_cluster(scheduler: Any, mech_dict: dict[str, Any], text: str,
     chunk's number and rows as it finishes; outstanding tasks are cancelled when closed."""
     from distributed import as_completed
 
-    client, close = _client(scheduler)
+    client, close = runner.dask_client(scheduler)
     futures: dict[Any, int] = {}
     try:
         mech_future = client.scatter(mech_dict, broadcast=True)
