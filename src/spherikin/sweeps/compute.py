@@ -35,9 +35,6 @@ from .stream import GridFile
 
 FloatArray = NDArray[np.float64]
 
-#: Poses, output velocities W and type II measures f_II of a chunk's rows.
-_Grid = tuple[FloatArray, FloatArray, FloatArray]
-
 
 def compute_chunk(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice) -> tuple[dict[str, Any], FloatArray]:
     """Poses and analysis of one chunk of rows of the grid.

@@ -25,7 +25,7 @@ from ..kinematics.singularity import TYPE_NAMES
 from ..kinematics.velocity import is_square
 from ..model import Mechanism
 from .grid import SweepSpec
-from .locate import LOCATE_XTOL, SingularPose
+from .locate import SingularPose
 from .poser import Poser
 
 FloatArray = NDArray[np.float64]
@@ -238,32 +238,6 @@ def curve_vars(spec: SweepSpec, curves: Sequence[tuple[str, FloatArray]]) -> dic
     return out
 
 
-def with_results(mech: Mechanism, spec: SweepSpec, ds: Any, found: Sequence[SingularPose],
-                 traced: Sequence[tuple[str, FloatArray]], closed: bool) -> Any:
-    """The Dataset with the located poses and the traced curves, marked complete.
-
-    Parameters
-    ----------
-    found : sequence of SingularPose
-        The located singular poses (a sweep).
-    traced : sequence of (str, ndarray of shape (m, 2))
-        The traced curves (a map), radians.
-    closed : bool
-        Whether the poses came from the closed form (attribute ``curve_method``).
-
-    Returns
-    -------
-    xarray.Dataset
-        A new Dataset (`ds` is left as it was).
-    """
-    old = [v for v in ds.data_vars if str(v).startswith(("singular_", "curve_"))]
-    ds = ds.drop_vars(old).assign(singular_vars(mech, found)).assign(curve_vars(spec, traced))
-    ds.attrs["complete"] = 1
-    ds.attrs["curve_method"] = "continuation" if closed else "grid edges"
-    ds.attrs["locate_xtol_rad"] = LOCATE_XTOL
-    return ds
-
-
 def write_dataset(ds: Any, path: str | os.PathLike[str]) -> None:
     """Write a Dataset to NetCDF atomically, so that the file on disk is always complete.
 
@@ -421,6 +395,5 @@ __all__ = [
     "open_dataset",
     "singular_vars",
     "summarize",
-    "with_results",
     "write_dataset",
 ]
