@@ -211,11 +211,28 @@ def dask_client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
             cluster.close()
 
         return client, close
+    _check_address(scheduler)
     try:
         client = Client(str(scheduler), timeout=10)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot connect ({exc})", "scheduler", value=scheduler) from None
     return client, client.close
+
+
+def _check_address(scheduler: Any) -> None:
+    """Refuse, before any connection is tried, an address dask cannot parse (``'not a url'``)
+    or whose protocol it does not know: a Client made of one fails later, deep in the writing."""
+    from distributed.comm import registry
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    expected = "expected a scheduler address PROTOCOL://HOST:PORT (e.g. tcp://127.0.0.1:8786) or 'local'"
+    try:
+        protocol, location = parse_address(str(scheduler))
+        if protocol != "inproc":
+            parse_host_port(location)
+        registry.get_backend(protocol)
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"{expected} ({exc})", "scheduler", value=scheduler) from None
 
 
 __all__ = ["ResumeError", "check_out", "dask_client", "run_chunks", "start"]
