@@ -30,7 +30,7 @@ LAYERS: dict[str, int] = {
     "sweeps": 9, "workspace": 9, "certify": 9,
     "designs": 10, "design_space": 10, "design_dims": 10, "design_opt": 10,
     "plot": 11,
-    "cli": 12,
+    "cli": 12, "serve": 12,
     "api": 13,
     "": 13,
 }

@@ -22,6 +22,7 @@ from . import design_opt as _design_opt  # noqa: F401  (registers optimize)
 from . import new as _new  # noqa: F401  (registers new and its families)
 from . import plot as _plot  # noqa: F401  (registers plot, report)
 from . import position as _position  # noqa: F401  (registers trace, modes)
+from . import serve as _serve  # noqa: F401  (registers serve)
 from . import sweep as _sweep  # noqa: F401  (registers sweep, map, design)
 from . import workspace as _workspace  # noqa: F401  (registers ik, workspace)
 from ._app import app, err_console, flag_message

@@ -412,6 +412,12 @@ def print_json(obj: Any) -> None:
     sys.stdout.write(json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n")
 
 
+def json_ready(obj: Any) -> Any:
+    """`obj` as :func:`print_json` writes it (``--json``): NaN and infinities as None,
+    tuples as lists, NumPy scalars as numbers."""
+    return _clean(obj)
+
+
 def _clean(obj: Any) -> Any:
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
