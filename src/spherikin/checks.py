@@ -21,22 +21,59 @@ platform axis on a base axis): that is not a degeneracy and is not reported.
 :func:`warn_degenerate` issues each message as a :class:`spherikin.errors.SpecWarning`;
 :func:`spherikin.spec.mechanism_from_dict` calls it for every mechanism it builds, and the
 command line prints each warning once on stderr as ``warning: ...``.
+
+It also holds the rules every file must satisfy beyond the schema, checked by
+:mod:`spherikin.spec` before anything is built from the file (see "Limits" and "Names"
+in ``docs/file-format.md``):
+
+- **limits**: the file's size (:data:`MAX_FILE_BYTES`, checked before reading more),
+  the YAML values after expanding aliases (:data:`MAX_NODES`, counted while parsing),
+  the numbers of links and joints (:data:`MAX_LINKS`, :data:`MAX_JOINTS`, checked before
+  validation, so before any matrix is allocated);
+- **values**: only mappings, lists, strings, numbers, booleans and null
+  (:func:`check_values`); a YAML set, timestamp or binary is refused where it stands,
+  so that no result depends on the order of a set;
+- **names**: what every output can hold (:func:`name_problem`): printable text of at
+  most :data:`MAX_NAME_LENGTH` characters, joints named as NetCDF variables and not as a
+  variable of the sweep and map files (:data:`RESERVED_NAMES`,
+  :data:`RESERVED_PREFIXES`).
 """
 
 from __future__ import annotations
 
 import math
+import re
 import sys
+import unicodedata
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from .errors import SpecWarning
 from .model import Mechanism
 
-__all__ = ["ANGLE_TOL", "LENGTH_TOL", "degeneracy_warnings", "warn_degenerate"]
+__all__ = [
+    "ANGLE_TOL",
+    "LENGTH_TOL",
+    "MAX_FILE_BYTES",
+    "MAX_JOINTS",
+    "MAX_LINKS",
+    "MAX_NAME_LENGTH",
+    "MAX_NODES",
+    "RESERVED_NAMES",
+    "RESERVED_PREFIXES",
+    "check_counts",
+    "check_values",
+    "degeneracy_warnings",
+    "field_path",
+    "kind_of",
+    "listing",
+    "name_problem",
+    "warn_degenerate",
+]
 
 #: Two axes of one link closer than this (radians) to each other or to opposite are one line.
 ANGLE_TOL = 1e-6
@@ -156,3 +193,194 @@ def warn_degenerate(data: Any, mech: Mechanism, source: str | None = None) -> Me
     for text in degeneracy_warnings(data, mech):
         warnings.warn(f"{source}: {text}" if source else text, SpecWarning, stacklevel=_caller_level())
     return mech
+
+
+# ---------------------------------------------------------------------- limits
+#: Largest mechanism file read, in bytes (1 MiB); at most one byte more is read to tell.
+MAX_FILE_BYTES = 1 << 20
+#: Most values (mappings, lists, scalars) in a YAML document once its aliases are expanded.
+MAX_NODES = 200_000
+#: Most links and joints of a mechanism (the loop equations are dense: 3 rows per loop,
+#: a column per joint).
+MAX_LINKS = 1000
+MAX_JOINTS = 1500
+#: Longest name (of a link, joint or the mechanism), in characters.
+MAX_NAME_LENGTH = 64
+#: Names of the variables and dimensions of the sweep, map and design files that no
+#: joint may take (an input's name is a dimension of those files).
+RESERVED_NAMES = frozenset({
+    "ratio", "type", "paper_type", "assembled", "branch", "computed", "output_angle", "signed_I", "signed_II",
+    "singular", "singular_type", "singular_conditions", "curve_point", "curve_id", "curve_type", "xyz", "input",
+    "valid", "widest_free", "widest_free_ii", "samples",
+})
+#: Prefixes of the variables named after joints (``angle_B``, ``ratio_A1``, ...): a joint
+#: named so could equal another joint's variable.
+RESERVED_PREFIXES = ("ratio_", "measure_", "angle_", "transmission_", "signed_", "point_", "singular_", "curve_",
+                     "type_")
+#: A joint's name: a NetCDF variable name that the command line can also quote
+#: (``--input NAME=...``, ``--param NAME.polar=...``).
+JOINT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_-]*")
+
+#: Listings in messages (``links are ...``) show at most this many names.
+LISTED = 10
+
+
+def listing(names: Any) -> str:
+    """Names for a message as a list, the first :data:`LISTED` and how many more:
+    ``['a', 'b']``, ``['a', ..., 'j', ... and 99,990 more]``."""
+    names = [str(n) for n in names]
+    shown = ", ".join(repr(n) for n in names[:LISTED])
+    return f"[{shown}]" if len(names) <= LISTED else f"[{shown}, ... and {len(names) - LISTED:,} more]"
+
+
+def kind_of(value: Any) -> str:
+    """What a parsed value is, in the words of the file formats."""
+    if value is None:
+        return "nothing (an empty document)"
+    if isinstance(value, bool):
+        return f"a boolean ({value!r})"
+    if isinstance(value, (int, float)):
+        return f"a number ({value!r})"
+    if isinstance(value, str):
+        text = value if len(value) <= 40 else value[:37] + "..."
+        return f"a string ({text!r})"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return _FOREIGN.get(type(value).__name__, type(value).__name__)
+
+
+_FOREIGN = {"set": "a set (YAML !!set: it has no order)", "tuple": "a pair (YAML !!omap or !!pairs)",
+            "bytes": "binary data (YAML !!binary)", "datetime": "a timestamp (YAML !!timestamp)",
+            "date": "a date (YAML !!timestamp)"}
+
+
+def field_path(loc: tuple[Any, ...]) -> str:
+    """A field path: ``("joints", 2, "axis")`` is ``joints[2].axis``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else ("." if out else "") + str(part)
+    return out
+
+
+def check_values(data: Any) -> tuple[str, str] | None:
+    """The first value of parsed file data that is not a mapping, list, string, number,
+    boolean or null, or a string that is not text (a lone surrogate): (path, reason).
+
+    None where every value is one of those.
+    """
+    stack: list[tuple[tuple[Any, ...], Any]] = [((), data)]
+    while stack:
+        loc, value = stack.pop()
+        if isinstance(value, dict):
+            for key in reversed(list(value)):
+                if not isinstance(key, str) or not _is_text(key):
+                    return field_path(loc), f"expected names as keys, got {kind_of(key)}"
+                stack.append(((*loc, key), value[key]))
+        elif isinstance(value, list):
+            stack.extend(((*loc, k), v) for k, v in reversed(list(enumerate(value))))
+        elif isinstance(value, str):
+            if not _is_text(value):
+                return field_path(loc), "expected text, got a string with a lone surrogate (not Unicode text)"
+        elif value is not None and not isinstance(value, (bool, int, float)):
+            return field_path(loc), f"expected a list, mapping, string or number, got {kind_of(value)}"
+    return None
+
+
+def _is_text(s: str) -> bool:
+    try:
+        s.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def check_counts(data: Any) -> tuple[str, str] | None:
+    """Too many links or joints in parsed file data (before validation): (path, reason)."""
+    if not isinstance(data, dict):
+        return None
+    for key, limit in (("links", MAX_LINKS), ("joints", MAX_JOINTS)):
+        given = data.get(key)
+        if isinstance(given, list) and len(given) > limit:
+            return key, f"{len(given):,} {key}; a mechanism has at most {limit:,}"
+    return None
+
+
+def name_problem(name: str, kind: str) -> str | None:
+    """Which rule a name breaks, or None.
+
+    Parameters
+    ----------
+    name : str
+    kind : {"joint", "link", "mechanism"}
+        Joints are NetCDF variable names (:data:`JOINT_NAME`) and not the sweep files'
+        own variables (:data:`RESERVED_NAMES`, :data:`RESERVED_PREFIXES`); links hold no
+        comma (files list link names separated by commas); every name is printable text
+        of at most :data:`MAX_NAME_LENGTH` characters.
+    """
+    for ch in name:
+        if not ch.isprintable() and ch != " ":
+            what = "a lone surrogate" if unicodedata.category(ch) == "Cs" else "the control character"
+            return f"contains {what} U+{ord(ch):04X}; names are printable text"
+    if len(name) > MAX_NAME_LENGTH:
+        return f"{len(name)} characters long; names have at most {MAX_NAME_LENGTH}"
+    if name != name.strip():
+        return "starts or ends with a space"
+    if kind == "link" and "," in name:
+        return "contains a comma (files list link names separated by commas)"
+    if kind == "joint":
+        if not JOINT_NAME.fullmatch(name):
+            return ("expected a joint name of ASCII letters, digits, '_' and '-', starting with a letter or '_' "
+                    "(it names variables of the NetCDF files)")
+        if name in RESERVED_NAMES or name.startswith(RESERVED_PREFIXES):
+            return "is the name of a variable of the sweep and map files (or begins like one); choose another name"
+    return None
+
+
+class AliasBudget:
+    """A mixin of a PyYAML loader (before its ``yaml.SafeLoader``) that counts the values
+    of a document as if its aliases were expanded, while composing it.
+
+    An alias counts every value of its anchor's node. Past :data:`MAX_NODES`, or at an
+    alias inside its own anchor (a recursive structure), composing stops with a YAML
+    error at the alias: a "billion laughs" file is refused at its first lines.
+    """
+
+    _count: int
+    _sizes: dict[int, int]
+    _open: list[Any]
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if not hasattr(self, "_count"):
+            self._count, self._sizes, self._open = 0, {}, []
+        event = self.peek_event()  # type: ignore[attr-defined]
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open:
+                raise yaml.composer.ComposerError(None, None, f"the alias *{event.anchor} is inside its own anchor "
+                                                  "(a recursive structure)", event.start_mark)
+            target = self.anchors.get(event.anchor)  # type: ignore[attr-defined]
+            self._count += _expanded(target, self._sizes) if target is not None else 1
+        else:
+            self._count += 1
+        if self._count > MAX_NODES:
+            raise yaml.composer.ComposerError(None, None, f"the document holds more than {MAX_NODES:,} values once "
+                                              "its aliases are expanded, the limit", event.start_mark)
+        anchor = getattr(event, "anchor", None) if not isinstance(event, yaml.AliasEvent) else None
+        self._open.append(anchor)
+        try:
+            return super().compose_node(parent, index)  # type: ignore[misc]
+        finally:
+            self._open.pop()
+
+
+def _expanded(node: yaml.Node, sizes: dict[int, int]) -> int:
+    """The number of values of a composed node with its aliases expanded (memoised by node)."""
+    if id(node) not in sizes:
+        children: list[Any] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        sizes[id(node)] = 1 + sum(_expanded(c, sizes) for c in children)
+    return sizes[id(node)]

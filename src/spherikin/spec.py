@@ -30,7 +30,17 @@ from pydantic import BaseModel, ConfigDict, Field, Strict, ValidationError, fiel
 from pydantic.functional_validators import AfterValidator
 
 from .assembly import assemble
-from .checks import warn_degenerate
+from .checks import (
+    MAX_FILE_BYTES,
+    AliasBudget,
+    check_counts,
+    check_values,
+    field_path,
+    kind_of,
+    listing,
+    name_problem,
+    warn_degenerate,
+)
 from .errors import SpecError
 from .model import Joint, Mechanism, Output, build_topology, unit_tuple
 
@@ -121,16 +131,6 @@ class MechanismSpec(_Strict):
     dimensions: DimensionsSpec | None = None
 
 
-def _path(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out
-
-
 def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
     """The schema model of the mapping at a field path (``("joints", 3)`` -> JointSpec)."""
     model: type[BaseModel] = MechanismSpec
@@ -215,8 +215,9 @@ def _first_error(exc: ValidationError) -> SpecError:
         text = repr(got)
         if len(text) > 60:
             text = text[:57] + "..."
-        msg = f"{msg} (got {text})"
-    return SpecError(msg, _path(loc))
+        # in the words of the file: "a valid dictionary", not "or instance of InputSpec"
+        msg = f"{re.sub(r' or instance of [A-Za-z]+', '', msg)} (got {text})"
+    return SpecError(msg, field_path(loc))
 
 
 def mechanism_from_dict(data: Any, source: str | None = None) -> Mechanism:
@@ -235,25 +236,12 @@ def mechanism_from_dict(data: Any, source: str | None = None) -> Mechanism:
     return warn_degenerate(data, mech, source)  # SpecWarnings: near-degenerate input
 
 
-def _kind_of(value: Any) -> str:
-    """What a parsed value is, in the words of the file formats."""
-    if value is None:
-        return "nothing (an empty document)"
-    if isinstance(value, bool):
-        return f"a boolean ({value!r})"
-    if isinstance(value, (int, float)):
-        return f"a number ({value!r})"
-    if isinstance(value, str):
-        text = value if len(value) <= 40 else value[:37] + "..."
-        return f"a string ({text!r})"
-    if isinstance(value, list):
-        return "a list"
-    return type(value).__name__
-
-
 def _build(data: Any) -> Mechanism:
     if not isinstance(data, dict):
-        raise SpecError(f"expected a mapping at the top level, got {_kind_of(data)}")
+        raise SpecError(f"expected a mapping at the top level, got {kind_of(data)}")
+    for problem in (check_values(data), check_counts(data)):  # before validation: no set, no huge list
+        if problem is not None:
+            raise SpecError(problem[1], problem[0])
     if "spherikin" not in data:
         raise SpecError("required field is missing (the format version, 1)", "spherikin")
     version = data["spherikin"]
@@ -266,13 +254,14 @@ def _build(data: Any) -> Mechanism:
     _check_axes_given(spec)
 
     links = spec.links
+    _check_names(spec)
     seen: dict[str, int] = {}
     for k, name in enumerate(links):
         if name in seen:
             raise SpecError(f"duplicate link name {name!r} (also links[{seen[name]}])", f"links[{k}]")
         seen[name] = k
     if spec.frame not in seen:
-        raise SpecError(f"unknown link {spec.frame!r}; links are {links}", "frame")
+        raise SpecError(f"unknown link {spec.frame!r}; links are {listing(links)}", "frame")
     joint_names: dict[str, int] = {}
     pairs: list[tuple[str, str]] = []
     for k, js in enumerate(spec.joints):
@@ -282,7 +271,7 @@ def _build(data: Any) -> Mechanism:
         joint_names[js.name] = k
         for m, ln in enumerate(js.links):
             if ln not in seen:
-                raise SpecError(f"unknown link {ln!r}; links are {links}", f"{where}.links[{m}]")
+                raise SpecError(f"unknown link {ln!r}; links are {listing(links)}", f"{where}.links[{m}]")
         if js.links[0] == js.links[1]:
             raise SpecError(f"joint joins link {js.links[0]!r} to itself", f"{where}.links")
         if js.at is not None and js.type != "slider":
@@ -311,7 +300,7 @@ def _build(data: Any) -> Mechanism:
     inputs: list[str] = []
     for k, inp in enumerate(spec.inputs):
         if inp.joint not in joint_names:
-            raise SpecError(f"input is not a joint: {inp.joint!r}; joints are {list(joint_names)}", f"inputs[{k}].joint")
+            raise SpecError(f"input is not a joint: {inp.joint!r}; joints are {listing(joint_names)}", f"inputs[{k}].joint")
         if inp.joint in inputs:
             raise SpecError(f"joint {inp.joint!r} is an input twice", f"inputs[{k}].joint")
         inputs.append(inp.joint)
@@ -319,7 +308,7 @@ def _build(data: Any) -> Mechanism:
     for key in ("link", "reference"):
         name = getattr(spec.output, key)
         if name not in seen:
-            raise SpecError(f"unknown link {name!r}; links are {links}", f"output.{key}")
+            raise SpecError(f"unknown link {name!r}; links are {listing(links)}", f"output.{key}")
     if spec.output.link == spec.output.reference:
         raise SpecError(
             f"the output link {spec.output.link!r} is its own reference; choose another reference link",
@@ -329,7 +318,7 @@ def _build(data: Any) -> Mechanism:
     point = spec.output.point
     if point is not None:
         if point not in joint_names:
-            raise SpecError(f"unknown joint {point!r}; joints are {list(joint_names)}", "output.point")
+            raise SpecError(f"unknown joint {point!r}; joints are {listing(joint_names)}", "output.point")
         if spec.output.link not in pairs[joint_names[point]]:
             raise SpecError(
                 f"joint {point!r} is not on the output link {spec.output.link!r}", "output.point"
@@ -354,6 +343,17 @@ def _build(data: Any) -> Mechanism:
                    for js, pair, axis, at in zip(spec.joints, pairs, axes, ats))
     return Mechanism(name=spec.name, description=spec.description, frame=spec.frame, links=tuple(links),
                      joints=joints, inputs=tuple(inputs), output=Output(spec.output.link, spec.output.reference, point))
+
+
+def _check_names(spec: MechanismSpec) -> None:
+    """Every name is one that every output can hold (:func:`spherikin.checks.name_problem`)."""
+    named = [("name", spec.name, "mechanism"), ("frame", spec.frame, "link")]
+    named += [(f"links[{k}]", n, "link") for k, n in enumerate(spec.links)]
+    named += [(f"joints[{k}].name", js.name, "joint") for k, js in enumerate(spec.joints)]
+    for where, name, kind in named:
+        problem = name_problem(name, kind) if name else None
+        if problem is not None:
+            raise SpecError(f"{kind} name {name if len(name) <= 40 else name[:37] + '...'!r}: {problem}", where)
 
 
 def _check_axes_given(spec: MechanismSpec) -> None:
@@ -406,13 +406,14 @@ def mechanism_as_dict(mech: Mechanism) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------- files
-class _SafeLoader(yaml.SafeLoader):
+class _SafeLoader(AliasBudget, yaml.SafeLoader):
     """PyYAML's safe loader (no tags that construct Python objects), made stricter:
 
     - a mapping with the same key twice is an error (the YAML spec forbids it; PyYAML
       would silently keep the last value);
     - floats in exponent form without a dot (``1e-3``, ``2E5``), which YAML 1.2 reads as
       numbers but PyYAML's YAML 1.1 rules read as strings, are numbers;
+    - aliases are counted as if expanded (:class:`~spherikin.checks.AliasBudget`);
     - a value that its explicit tag cannot construct (``!!float ''``, ``!!bool x``,
       ``!!timestamp x``, where PyYAML's constructors fail with IndexError, KeyError or
       AttributeError) is a YAML error at the value's line.
@@ -529,7 +530,8 @@ def load_file(path: str | Path) -> Mechanism:
     if not p.exists():
         raise SpecError("no such file", source=source)
     try:
-        raw = p.read_bytes()
+        with p.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # no more: /dev/zero or a huge file is refused unread
     except OSError as exc:
         raise SpecError(f"cannot read: {exc.strerror}", source=source) from None
     return load_text(raw, source, p.suffix)
@@ -537,6 +539,8 @@ def load_file(path: str | Path) -> Mechanism:
 
 def load_text(raw: bytes | str, source: str, suffix: str = "") -> Mechanism:
     """Validate a mechanism from the bytes or text of a file."""
+    if len(raw) > MAX_FILE_BYTES:
+        raise SpecError(f"larger than {MAX_FILE_BYTES:,} bytes, the limit of a mechanism file", source=source)
     if isinstance(raw, bytes):
         if b"\x00" in raw:
             raise SpecError("not a text file (binary data)", source=source)
