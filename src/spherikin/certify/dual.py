@@ -46,64 +46,69 @@ class Dual:
         """The same quantity, its value's enclosure intersected with the mean-value form."""
         mv = self.c
         for a, b in zip(self.g, self.d):
-            mv = mv + a * b
+            mv += a * b
         return Dual(self.v.intersection(mv), self.g, self.c, self.d)
 
-    def _new(self, v: Ball, g: list[Ball], c: Ball) -> Dual:
-        return Dual(v, g, c, self.d)
-
     def __add__(self, other: Any) -> Dual:
-        if isinstance(other, Dual):
-            return self._new(self.v + other.v, [a + b for a, b in zip(self.g, other.g)], self.c + other.c)
-        return self._new(self.v + other, self.g, self.c + other)
+        if type(other) is Dual:
+            return Dual(self.v + other.v, [a + b for a, b in zip(self.g, other.g)], self.c + other.c, self.d)
+        return Dual(self.v + other, self.g, self.c + other, self.d)
 
     __radd__ = __add__
 
     def __neg__(self) -> Dual:
-        return self._new(-self.v, [-a for a in self.g], -self.c)
+        return Dual(-self.v, [-a for a in self.g], -self.c, self.d)
 
     def __sub__(self, other: Any) -> Dual:
-        if isinstance(other, Dual):
-            return self._new(self.v - other.v, [a - b for a, b in zip(self.g, other.g)], self.c - other.c)
-        return self._new(self.v - other, self.g, self.c - other)
+        if type(other) is Dual:
+            return Dual(self.v - other.v, [a - b for a, b in zip(self.g, other.g)], self.c - other.c, self.d)
+        return Dual(self.v - other, self.g, self.c - other, self.d)
 
     def __rsub__(self, other: Any) -> Dual:
-        return self._new(other - self.v, [-a for a in self.g], other - self.c)
+        return Dual(other - self.v, [-a for a in self.g], other - self.c, self.d)
 
     def __mul__(self, other: Any) -> Dual:
-        if isinstance(other, Dual):
-            return self._new(self.v * other.v, [a * other.v + self.v * b for a, b in zip(self.g, other.g)],
-                             self.c * other.c)
-        return self._new(self.v * other, [a * other for a in self.g], self.c * other)
+        if type(other) is Dual:
+            sv, ov = self.v, other.v
+            return Dual(sv * ov, [a * ov + sv * b for a, b in zip(self.g, other.g)], self.c * other.c, self.d)
+        return Dual(self.v * other, [a * other for a in self.g], self.c * other, self.d)
 
     __rmul__ = __mul__
 
     def __truediv__(self, other: Any) -> Dual:
-        if isinstance(other, Dual):
-            q = self.v / other.v
-            return self._new(q, [(a - q * b) / other.v for a, b in zip(self.g, other.g)], self.c / other.c)
-        return self._new(self.v / other, [a / other for a in self.g], self.c / other)
+        if type(other) is Dual:
+            ov = other.v
+            q = self.v / ov
+            return Dual(q, [(a - q * b) / ov for a, b in zip(self.g, other.g)], self.c / other.c, self.d)
+        return Dual(self.v / other, [a / other for a in self.g], self.c / other, self.d)
 
     def __rtruediv__(self, other: Any) -> Dual:
         q = other / self.v
-        return self._new(q, [-q * a / self.v for a in self.g], other / self.c)
+        r = -q / self.v
+        return Dual(q, [r * a for a in self.g], other / self.c, self.d)
 
     def __pow__(self, k: int) -> Dual:
         if k != 2:
             raise ValueError("only squares")
-        return self._new(self.v * self.v, [2 * self.v * a for a in self.g], self.c * self.c)
+        v2 = 2 * self.v
+        return Dual(self.v * self.v, [v2 * a for a in self.g], self.c * self.c, self.d)
 
     def sqrt(self) -> Dual:
         r = self.v.sqrt()
-        return self._new(r, [a / (2 * r) for a in self.g], self.c.sqrt())
+        h = 1 / (2 * r)
+        return Dual(r, [a * h for a in self.g], self.c.sqrt(), self.d)
+
+    def sin_cos(self) -> tuple[Dual, Dual]:
+        """(sin, cos) of the quantity."""
+        sv, cv = self.v.sin_cos()
+        sc, cc = self.c.sin_cos()
+        return (Dual(sv, [cv * a for a in self.g], sc, self.d), Dual(cv, [-sv * a for a in self.g], cc, self.d))
 
     def sin(self) -> Dual:
-        cv = self.v.cos()
-        return self._new(self.v.sin(), [cv * a for a in self.g], self.c.sin())
+        return self.sin_cos()[0]
 
     def cos(self) -> Dual:
-        sv = self.v.sin()
-        return self._new(self.v.cos(), [-sv * a for a in self.g], self.c.cos())
+        return self.sin_cos()[1]
 
     def __gt__(self, other: Any) -> bool:
         return bool(self.v > other)

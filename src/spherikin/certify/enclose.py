@@ -57,12 +57,17 @@ class Enclosure:
         Enclosures of det(W^T W) and det([C; E]) (None unless ``assembled == "yes"``).
     axes : list of list of flint.arb, or None
         The joint axes' enclosures, (J, 3).
+    split : int or None
+        The input (index in ``mech.inputs``) whose interval contributes most to the
+        width of an undecided measure (its derivative's enclosure times its width):
+        the side to split; None where no measure was enclosed or all are decided.
     """
 
     assembled: str
     type_i: Ball | None
     type_ii: Ball | None
     axes: list[Vec] | None
+    split: int | None = None
 
     def excludes_zero(self, kind: str) -> bool:
         """Whether the measure of `kind` ("I" or "II") is proved nonzero on the box."""
@@ -113,41 +118,33 @@ def _scale(u: Vec, s: Ball) -> Vec:
 
 
 def _matvec(m: Mat, v: Vec) -> Vec:
-    if m is _EYE:
-        return v
     return [tight(m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2]) for r in range(3)]
 
 
 def _matmul(a: Mat, b: Mat) -> Mat:
-    if a is _EYE:
-        return b
-    if b is _EYE:
-        return a
     return [[tight(a[r][0] * b[0][c] + a[r][1] * b[1][c] + a[r][2] * b[2][c]) for c in range(3)] for r in range(3)]
 
 
-def _transpose(a: Mat) -> Mat:
-    return [[a[c][r] for c in range(3)] for r in range(3)]
-
-
-_EYE: Mat = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
-
-
-def _eye() -> Mat:
-    """The identity (one shared object, never changed: products skip it)."""
-    return _EYE
-
-
 def _rodrigues(k: Vec, t: Ball) -> Mat:
-    """cos t I + sin t [k]x + (1 - cos t) k k^T."""
-    c, s = tight(t.cos()), tight(t.sin())
-    v = 1 - c
-    kx = [[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]]
-    return [[tight((c if r == q else 0) + s * kx[r][q] + v * k[r] * k[q]) for q in range(3)] for r in range(3)]
+    """cos t I + sin t [k]x + (1 - cos t) k k^T, as k k^T + cos t (I - k k^T) + sin t [k]x."""
+    s, c = t.sin_cos()
+    s, c = tight(s), tight(c)
+    kk = [[k[r] * k[q] for q in range(3)] for r in range(3)]
+    kx = [[None, -k[2], k[1]], [k[2], None, -k[0]], [-k[1], k[0], None]]
+    out = []
+    for r in range(3):
+        row = []
+        for q in range(3):
+            e = c * ((1 if r == q else 0) - kk[r][q]) + kk[r][q]
+            if kx[r][q] is not None:
+                e = e + s * kx[r][q]
+            row.append(tight(e))
+        out.append(row)
+    return out
 
 
-def _frame(p: Vec, m: Vec, d: Ball) -> Mat:
-    """Columns p, the unit part of m orthogonal to p, their cross product.
+def _frame(p: Vec, m: Vec, d: Ball) -> tuple[Vec, Vec, Vec]:
+    """The columns p, the unit part of m orthogonal to p, their cross product.
 
     For unit p and m with m . p = d (exactly, in the real numbers the balls enclose), the
     part of m orthogonal to p has length sqrt(1 - d^2): using the identities rather than
@@ -156,7 +153,7 @@ def _frame(p: Vec, m: Vec, d: Ball) -> Mat:
     e2 = [m[i] - d * p[i] for i in range(3)]
     e2 = [tight(x) for x in _scale(e2, 1 / (1 - _sq(d)).sqrt())]
     e3 = [tight(x) for x in _cross(p, e2)]
-    return [[p[r], e2[r], e3[r]] for r in range(3)]
+    return p, e2, e3
 
 
 def _det(rows: Sequence[Sequence[Any]]) -> Any:
@@ -186,6 +183,34 @@ def _det(rows: Sequence[Sequence[Any]]) -> Any:
         return total
 
     return minor(0, (1 << n) - 1)
+
+
+def _last_row_cofactors(rows: Sequence[Sequence[Any]]) -> list[Any]:
+    """For n - 1 rows of n entries, det(rows + [e_j]) for every j (the cofactors along a
+    last row), from one table of the top rows' minors (zero entries skipped)."""
+    n = len(rows) + 1
+    memo: dict[int, Any] = {0: 1}
+
+    def minor(cols: int) -> Any:
+        # determinant of the first popcount(cols) rows over the columns in `cols`
+        if cols in memo:
+            return memo[cols]
+        r = cols.bit_count() - 1
+        total: Any = 0
+        pos = 0  # the column's position within cols: the cofactor's sign is (-1)^(r + pos)
+        for c in range(n):
+            if not cols >> c & 1:
+                continue
+            x = rows[r][c]
+            if not (isinstance(x, int) and x == 0):
+                term = x * minor(cols & ~(1 << c))
+                total = total + term if (r + pos) % 2 == 0 else total - term
+            pos += 1
+        memo[cols] = total
+        return total
+
+    full = (1 << n) - 1
+    return [minor(full & ~(1 << j)) if (n - 1 + j) % 2 == 0 else -minor(full & ~(1 << j)) for j in range(n)]
 
 
 @lru_cache(maxsize=32)
@@ -219,13 +244,37 @@ def enclose_axes(mech: Mechanism, plan: DyadPlan, inputs: Sequence[Any],
     a = [list(v) for v in _unit_axes(mech)]
     jl = mech.topology.joint_links
     n_links = len(mech.links)
-    rel: list[Mat] = [_eye() for _ in range(n_links)]
+    rel: list[Mat | None] = [None] * n_links  # each link relative to its body's root; None: the identity
     pos = {j: k for k, j in enumerate(mech.input_indices)}
     for j, parent, child, sign in plan.inner:
-        rel[child] = _matmul(rel[parent], _rodrigues(a[j], sign * inputs[pos[j]]))
+        rot = _rodrigues(a[j], sign * inputs[pos[j]])
+        base = rel[parent]
+        rel[child] = rot if base is None else _matmul(base, rot)
     body = plan.body_of_link
-    rb: list[Mat | None] = [None] * len(plan.roots)
-    rb[0] = _eye()
+    # a placed body's rotation R = F1 F0^T, from the frames of its dyad (computed when first needed)
+    placing: dict[int, tuple[Vec, Vec, Ball, Vec, Vec]] = {}
+    frames: dict[int, tuple[tuple[Vec, Vec, Vec], tuple[Vec, Vec, Vec]]] = {}
+    known: dict[int, Vec] = {}  # joint -> its axis in the frame's coordinates
+
+    def local(k: int, j: int) -> Vec:
+        r = rel[k]
+        return a[j] if r is None else _matvec(r, a[j])
+
+    def world(b: int, v: Vec) -> Vec:
+        if b == 0:
+            return v
+        if b not in frames:
+            p, m, d, p0, m0 = placing[b]
+            frames[b] = (_frame(p, m, d), _frame(p0, m0, d))
+        f1, f0 = frames[b]
+        u = [tight(_dot(col, v)) for col in f0]
+        return [tight(f1[0][r] * u[0] + f1[1][r] * u[1] + f1[2][r] * u[2]) for r in range(3)]
+
+    def axis(j: int, k: int) -> Vec:
+        """Joint j's axis as link k (placed) carries it: the same for both its links."""
+        if j not in known:
+            known[j] = world(body[k], local(k, j))
+        return known[j]
 
     def side(j: int, b: int) -> int:
         return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
@@ -234,15 +283,12 @@ def enclose_axes(mech: Mechanism, plan: DyadPlan, inputs: Sequence[Any],
         return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
 
     for d, sign in zip(plan.dyads, signs):
-        kp, kq = other(d.p, d.x), other(d.q, d.y)
-        rp, rq = rb[body[kp]], rb[body[kq]]
-        assert rp is not None and rq is not None
-        p = _matvec(_matmul(rp, rel[kp]), a[d.p])
-        q = _matvec(_matmul(rq, rel[kq]), a[d.q])
-        px = _matvec(rel[side(d.p, d.x)], a[d.p])
-        mx = _matvec(rel[side(d.m, d.x)], a[d.m])
-        qy = _matvec(rel[side(d.q, d.y)], a[d.q])
-        my = _matvec(rel[side(d.m, d.y)], a[d.m])
+        p = axis(d.p, other(d.p, d.x))
+        q = axis(d.q, other(d.q, d.y))
+        px = local(side(d.p, d.x), d.p)
+        mx = local(side(d.m, d.x), d.m)
+        qy = local(side(d.q, d.y), d.q)
+        my = local(side(d.m, d.y), d.m)
         cp, cq = tight(_dot(px, mx)), tight(_dot(qy, my))
         g = tight(_dot(p, q))
         den = tight(1 - _sq(g))
@@ -259,15 +305,11 @@ def enclose_axes(mech: Mechanism, plan: DyadPlan, inputs: Sequence[Any],
         pq = [tight(x) for x in _cross(p, q)]
         # a unit vector exactly (|m|^2 = 1 - disc + disc), with m . p = cp and m . q = cq
         m = [tight(ca * p[i] + cb * q[i] + c * pq[i]) for i in range(3)]
-        rb[d.x] = _matmul(_frame(p, m, cp), _transpose(_frame(px, mx, cp)))
-        rb[d.y] = _matmul(_frame(q, m, cq), _transpose(_frame(qy, my, cq)))
-    links = []
-    for k in range(n_links):
-        r = rb[body[k]]
-        assert r is not None
-        links.append(_matmul(r, rel[k]))
+        known[d.m] = m
+        placing[d.x] = (p, m, cp, px, mx)
+        placing[d.y] = (q, m, cq, qy, my)
     carrier = mech.topology.carrier
-    return "yes", [_matvec(links[int(carrier[j])], a[j]) for j in range(len(mech.joints))]
+    return "yes", [axis(j, int(carrier[j])) for j in range(len(mech.joints))]
 
 
 def _measures(mech: Mechanism, axes: list[Vec], kinds: Sequence[str]) -> tuple[Ball | None, Ball | None]:
@@ -294,7 +336,7 @@ def _measures(mech: Mechanism, axes: list[Vec], kinds: Sequence[str]) -> tuple[B
         w_cols = []
         for i in range(len(inputs)):
             a_rows = c_rows + [e_rows[r] for r in range(len(inputs)) if r != i]
-            x = [_det(a_rows + [[1 if jj == j else 0 for jj in range(n_j)]]) for j in range(n_j)]
+            x = _last_row_cofactors(a_rows)
             w_cols.append([sum((omega[comp][j] * x[j] for j in range(n_j)), _flint().arb(0)) for comp in range(3)])
         n = len(w_cols)
         if n == 1:
@@ -351,7 +393,16 @@ def enclose(mech: Mechanism, plan: DyadPlan, box: Sequence[tuple[float, float]],
     f_i, f_ii = _measures(mech, axes, kinds)
     f_i, f_ii = tight(f_i), tight(f_ii)
     axes_v = [[value(x) for x in v] for v in axes]
-    return Enclosure("yes", None if f_i is None else value(f_i), None if f_ii is None else value(f_ii), axes_v)
+    split = None
+    best = -1.0
+    for f in (f_i, f_ii):
+        if isinstance(f, Dual) and not (f.v > 0 or f.v < 0):
+            for q, (g, d) in enumerate(zip(f.g, f.d)):
+                spread = float((g.abs_upper() * d.abs_upper()).mid())
+                if spread > best:
+                    best, split = spread, free[q]
+    return Enclosure("yes", None if f_i is None else value(f_i), None if f_ii is None else value(f_ii), axes_v,
+                     split)
 
 
 __all__ = ["Enclosure", "check_certifiable", "degree_ball", "enclose", "enclose_axes"]

@@ -22,26 +22,22 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..backends.batch import analyze_poses
 from ..errors import InputError
-from ..kinematics.velocity import output_velocities
 from ..model import Mechanism
-from ..sweeps.measures import signed_measures, type_i_crossing
 from ..sweeps.poser import Poser
 from .enclose import check_certifiable, enclose
+from .witness import Searcher
 
 FloatArray = NDArray[np.float64]
 Box = tuple[tuple[float, float], ...]
 TYPES = ("I", "II")
-#: rank-truth type codes that count as a witness of each type
-_CODES = {"I": (1, 3), "II": (2, 3)}
 
 
 @dataclass
@@ -133,6 +129,7 @@ class _Pruner:
         self.types = types
         self.index = [mech.inputs.index(n) for n in names]
         self.base = np.array([float(held.get(n, 0.0)) for n in mech.inputs])
+        self.search = Searcher(mech, self.poser, self.base, self.index, types)
 
     def full(self, box: Box) -> list[tuple[float, float]]:
         out = [(float(v), float(v)) for v in self.base]
@@ -140,89 +137,34 @@ class _Pruner:
             out[k] = iv
         return out
 
-    def vector(self, point: Sequence[float]) -> FloatArray:
-        v = self.base.copy()
-        v[self.index] = point
-        return v
-
-    def classify(self, box: Box) -> str:
-        """``free``, ``unassembled`` or ``open`` (not decided at this width)."""
+    def classify(self, box: Box) -> tuple[str, int | None]:
+        """``free``, ``unassembled`` or ``open`` (not decided at this width), and for an open
+        box the side to split (in box order; None: the widest)."""
         enc = enclose(self.mech, self.plan, self.full(box), self.poser.signs, self.types)
         if enc.assembled == "no":
-            return "unassembled"
+            return "unassembled", None
         if enc.assembled == "yes" and all(enc.excludes_zero(t) for t in self.types):
-            return "free"
-        return "open"
+            return "free", None
+        side = None if enc.split is None else self.index.index(enc.split) if enc.split in self.index else None
+        return "open", side
 
-    # ------------------------------------------------------------ witnesses (floats)
-    def _axes(self, points: FloatArray) -> FloatArray:
-        return self.poser.poses(np.radians(np.array([self.vector(p) for p in points])))[0]
-
-    def _confirmed(self, point: FloatArray) -> bool:
-        axes = self._axes(point[None])
-        if not np.all(np.isfinite(axes)):
-            return False
-        code = int(analyze_poses(self.mech, axes, engine="numpy")["type"][0])
-        return any(code in _CODES[t] for t in self.types)
-
-    def _bisect(self, a: FloatArray, b: FloatArray, same_as_a: Callable[[FloatArray], NDArray[np.bool_]]) -> FloatArray:
-        """The last point of segment a-b, from a, where `same_as_a` (batched) still holds."""
-        t = np.linspace(0.0, 1.0, 33)
-        for _ in range(9):
-            pts = a[None] + t[:, None] * (b - a)[None]
-            same = same_as_a(pts)
-            k = int(np.argmin(same)) if not same.all() else len(t) - 1
-            k = max(k, 1)
-            a, b = pts[k - 1], pts[k]
-            if np.array_equal(a, b):
-                break
-        return a
+    def witnesses(self, boxes: Sequence[Box]) -> list[dict[str, float] | None]:
+        """A pose in each box that the rank truth calls singular (of a requested type), or None."""
+        return [None if w is None else {n: float(v) for n, v in zip(self.names, w)}
+                for w in self.search.witnesses(boxes)]
 
     def witness(self, box: Box) -> dict[str, float] | None:
-        """A pose in the box that the rank truth calls singular (of a requested type)."""
-        centre = np.array([0.5 * (lo + hi) for lo, hi in box])
-        corners = np.array(list(itertools.product(*box)), dtype=float)
-        points = np.vstack([centre[None], corners])
-        axes = self._axes(points)
-        ok = np.all(np.isfinite(axes), axis=(-1, -2))
-        candidates: list[FloatArray] = []
-
-        def assembled(p: FloatArray) -> NDArray[np.bool_]:
-            return np.all(np.isfinite(self._axes(p)), axis=(-1, -2))
-
-        # the fold of a dyad: the edge of the assembled part
-        if ok.any() and not ok.all():
-            candidates.append(self._bisect(points[np.flatnonzero(ok)[0]], points[np.flatnonzero(~ok)[0]], assembled))
-        if ok.any():
-            good = points[ok]
-            f_ii = signed_measures(self.mech, axes[ok])[1]
-            if "II" in self.types:
-                pos, neg = good[f_ii > 0], good[f_ii < 0]
-                if len(pos) and len(neg):
-                    def sign_ii(p: FloatArray) -> NDArray[np.bool_]:
-                        ax = self._axes(p)
-                        with np.errstate(invalid="ignore"):
-                            return np.asarray(signed_measures(self.mech, ax)[1] > 0)
-                    candidates.append(self._bisect(pos[0], neg[0], sign_ii))
-            if "I" in self.types:
-                w = output_velocities(self.mech, axes[ok])
-                g = type_i_crossing(w[:1], w)
-                neg_i = np.flatnonzero(g < 0)
-                if len(neg_i):
-                    ref = w[:1]
-
-                    def sign_i(p: FloatArray) -> NDArray[np.bool_]:
-                        with np.errstate(invalid="ignore"):
-                            return np.asarray(type_i_crossing(ref, output_velocities(self.mech, self._axes(p))) > 0)
-                    candidates.append(self._bisect(good[0], good[neg_i[0]], sign_i))
-        for c in candidates:
-            if self._confirmed(c):
-                return {n: float(v) for n, v in zip(self.names, c)}
-        return None
+        """:meth:`witnesses` of one box."""
+        return self.witnesses([box])[0]
 
 
-def _split(box: Box) -> tuple[Box, Box]:
-    k = int(np.argmax([hi - lo for lo, hi in box]))
+def _split(box: Box, side: int | None = None) -> tuple[Box, Box]:
+    """Halve `box` across `side`; by default, or where that side is already narrower than
+    a quarter of the widest, across the widest side."""
+    widths = [hi - lo for lo, hi in box]
+    k = int(np.argmax(widths))
+    if side is not None and widths[side] >= 0.25 * widths[k]:
+        k = side
     lo, hi = box[k]
     mid = 0.5 * (lo + hi)
     left = list(box)
@@ -260,9 +202,96 @@ def _check_width(min_width: float) -> float:
     return w
 
 
+def _pave(pr: _Pruner, boxes: Sequence[Box], width: float) -> tuple[list[Box], list[Box], list[Box]]:
+    """Branch and prune `boxes`: the free, the unassembled and the open boxes no wider
+    than `width` (depth first, so that the stack stays short)."""
+    free: list[Box] = []
+    unassembled: list[Box] = []
+    narrow: list[Box] = []
+    stack = list(reversed(boxes))
+    while stack:
+        b = stack.pop()
+        kind, side = pr.classify(b)
+        if kind == "free":
+            free.append(b)
+        elif kind == "unassembled":
+            unassembled.append(b)
+        elif _width(b) > width:
+            left, right = _split(b, side)
+            stack += [right, left]
+        else:
+            narrow.append(b)
+    return free, unassembled, narrow
+
+
+#: the pruner of a process pool's workers (inherited by fork; never pickled)
+_WORKER: dict[str, Any] = {}
+
+
+def _pave_part(boxes: list[Box]) -> tuple[list[Box], list[Box], list[Box]]:
+    return _pave(_WORKER["pruner"], boxes, _WORKER["width"])
+
+
+def _pave_parallel(pr: _Pruner, whole: Box, width: float, jobs: int) -> tuple[list[Box], list[Box], list[Box]]:
+    """:func:`_pave` with the box queue shared by `jobs` processes.
+
+    The box is first split breadth first here until there are enough open boxes to share
+    (8 per process); these are handed out in small lots to a pool of forked processes,
+    each of which branches and prunes its lot as :func:`_pave` does. Every box is
+    classified by the same :meth:`_Pruner.classify`, so the paving is the same as with
+    one process. Falls back to one process where fork is not available.
+    """
+    import multiprocessing as mp
+    from collections import deque
+    from concurrent.futures import ProcessPoolExecutor
+
+    free: list[Box] = []
+    unassembled: list[Box] = []
+    narrow: list[Box] = []
+    queue: deque[Box] = deque([whole])
+    while queue and len(queue) < 8 * jobs:
+        b = queue.popleft()
+        kind, side = pr.classify(b)
+        if kind == "free":
+            free.append(b)
+        elif kind == "unassembled":
+            unassembled.append(b)
+        elif _width(b) > width:
+            queue.extend(_split(b, side))
+        else:
+            narrow.append(b)
+    if len(queue) < 2 or "fork" not in mp.get_all_start_methods():
+        parts = [_pave(pr, list(queue), width)]
+    else:
+        lots = [list(queue)[k::4 * jobs] for k in range(4 * jobs)]
+        _WORKER.update(pruner=pr, width=width)
+        try:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
+                parts = list(pool.map(_pave_part, [lot for lot in lots if lot]))
+        finally:
+            _WORKER.clear()
+    for f, u, n in parts:
+        free += f
+        unassembled += u
+        narrow += n
+    return free, unassembled, narrow
+
+
+def _check_jobs(jobs: int | None) -> int:
+    if jobs is None:
+        return 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
+        raise InputError(f"expected a number of processes >= 0 (0: one per core), got {jobs!r}", "jobs")
+    if jobs == 0:
+        import os
+
+        return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    return jobs
+
+
 def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Sequence[str] = ("II",),
             min_width: float = 0.5, held: Mapping[str, float] | None = None,
-            branch: int | None = None) -> Certificate:
+            branch: int | None = None, jobs: int | None = 1) -> Certificate:
     """Pave a box of inputs into free, singular, undecided and unassembled boxes.
 
     Parameters
@@ -279,6 +308,9 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
         Degrees of the inputs not in `box` (default 0).
     branch : int, optional
         Closed-form assembly mode (default the file's, as the sweeps).
+    jobs : int, optional
+        Processes that share the box queue (default 1; 0: one per core). The paving
+        does not depend on it.
 
     Returns
     -------
@@ -292,26 +324,20 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     start = time.perf_counter()
     kinds = check_types(types)
     width = _check_width(min_width)
+    n_jobs = _check_jobs(jobs)
     names, whole = _check_box(mech, box, "inputs")
     pr = _Pruner(mech, names, held or {}, kinds, branch)
     cert = Certificate(names, whole, kinds, width)
-    stack = [whole]
-    while stack:
-        b = stack.pop()
-        kind = pr.classify(b)
-        if kind == "free":
-            cert.free.append(b)
-        elif kind == "unassembled":
-            cert.unassembled.append(b)
-        elif _width(b) > width:
-            left, right = _split(b)
-            stack += [right, left]
+    if n_jobs > 1:
+        free, unassembled, narrow = _pave_parallel(pr, whole, width, n_jobs)
+    else:
+        free, unassembled, narrow = _pave(pr, [whole], width)
+    cert.free, cert.unassembled = free, unassembled
+    for b, w in zip(narrow, pr.witnesses(narrow)):
+        if w is None:
+            cert.undecided.append(b)
         else:
-            w = pr.witness(b)
-            if w is None:
-                cert.undecided.append(b)
-            else:
-                cert.singular.append((b, w))
+            cert.singular.append((b, w))
     for lst in (cert.free, cert.undecided, cert.unassembled):
         lst.sort()
     cert.singular.sort(key=lambda item: item[0])
@@ -407,11 +433,11 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
         dist, _, b = heapq.heappop(heap)
         if limit != "search" and (witness is not None or looked > 400):
             break
-        kind = pr.classify(b)
+        kind, side = pr.classify(b)
         if kind == "free":
             continue
         if kind == "open" and _width(b) > width:
-            for child in _split(b):
+            for child in _split(b, side):
                 heapq.heappush(heap, (_distance(point, child), next(counter), child))
             continue
         w = pr.witness(b) if kind == "open" else None
@@ -428,7 +454,7 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
 def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
                 around: Mapping[str, float] | None = None, types: Sequence[str] = ("II",),
                 min_width: float | None = None, degrees: bool = False, held: Mapping[str, float] | None = None,
-                branch: int | None = None) -> Certificate | Around:
+                branch: int | None = None, jobs: int | None = 1) -> Certificate | Around:
     """:func:`spherikin.certify`: a box (`inputs`) or a pose (`around`), radians unless `degrees`."""
 
     def deg(x: float) -> float:
@@ -444,7 +470,7 @@ def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = 
     assert inputs is not None
     width = 0.5 if min_width is None else deg(min_width)
     box = {k: tuple(deg(x) for x in v) for k, v in inputs.items()}
-    return certify(mech, box, types=types, min_width=width, held=hold, branch=branch)
+    return certify(mech, box, types=types, min_width=width, held=hold, branch=branch, jobs=jobs)
 
 
 __all__ = ["TYPES", "Around", "Certificate", "certify", "certify_any", "certify_around", "check_types"]

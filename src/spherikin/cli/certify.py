@@ -70,6 +70,9 @@ def certify_command(
         "--min-width", help="Degrees: boxes are split until no wider (default 0.5; 0.01 with --around).")] = None,
     branch: Annotated[int | None, typer.Option(
         "--branch", help="Closed-form assembly mode (default: the file's, as `spherikin sweep`).")] = None,
+    jobs: Annotated[int, typer.Option(
+        "--jobs", "-j", help="Processes that share the box queue of --input (0: one per core; the paving does "
+        "not depend on it).")] = 0,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Also write the JSON to this file.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help=(
         "Print one JSON object: verdict, inputs, types, min_width_deg, free, singular (box, witness), undecided, "
@@ -112,7 +115,7 @@ def certify_command(
     if both:
         raise InputError(f"--hold {min(both)!r}: input given in --input too")
     cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
-                      branch=branch)
+                branch=branch, jobs=jobs)
     data = cert.as_dict()
     if out is not None:
         out.write_text(_json_text(data))
