@@ -19,7 +19,7 @@ PACKAGE = SRC / "spherikin"
 #: Lowest first. The key is the first component below ``spherikin``; ``""`` is the
 #: package's ``__init__`` (the public API).
 LAYERS: dict[str, int] = {
-    "errors": 1, "tolerances": 1, "version": 1,
+    "errors": 1, "tolerances": 1, "version": 1, "interrupts": 1,
     "geometry": 2,
     "model": 3,
     "spec": 4, "families": 4, "checks": 4, "assembly": 4,

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
 
 dz = Lazy("spherikin.designs")
 sw = Lazy("spherikin.sweeps")
+_compute = Lazy("spherikin.sweeps.compute")
 _angles = Lazy("spherikin.kinematics.angles")
 
 #: Each stage's bar: its description and what it counts.
@@ -74,9 +75,13 @@ def _progress(enabled: bool) -> Iterator[Any]:
 
 
 def _interrupted(out: Path) -> None:
-    """Say where the partial results are; the caller re-raises (exit status 130)."""
-    err_console.print(f"the results computed so far are in {escape(str(out))}; "
-                      "run the same command with --resume to complete it", highlight=False)
+    """Say where the partial results are (where there is a file); the caller re-raises
+    (exit status 130)."""
+    if out.is_file():
+        err_console.print(f"the results computed so far are in {escape(str(out))}; "
+                          "run the same command with --resume to complete it", highlight=False)
+    else:
+        err_console.print(f"interrupted before anything was written to {escape(str(out))}", highlight=False)
 
 
 def _fmt(x: Any, digits: int = 6) -> str:
@@ -163,17 +168,17 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
     spec = sw.spec_from_ranges(ranges, held, tol, branch, points)
     with _progress(progress and not json_out) as update:
         try:
-            ds = sw.run(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update, curves=curves,
-                        scheduler=scheduler)
+            summary = _compute.run_file(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update,
+                                        curves=curves, scheduler=scheduler)
         except KeyboardInterrupt:
             _interrupted(out)
             raise
-    summary = sw.summarize(ds)
+    method = summary.pop("branch_method")
     summary["out"] = str(out)
     if json_out:
         print_json(summary)
         return
-    _print_summary(summary, f"{kind} of {escape(mechanism.name or mech)} ({escape(str(ds.attrs['branch_method']))})",
+    _print_summary(summary, f"{kind} of {escape(mechanism.name or mech)} ({escape(str(method))})",
                    list(mechanism.inputs), located=kind == "sweep")
     console.print(f"wrote {escape(str(out))}", highlight=False)
 

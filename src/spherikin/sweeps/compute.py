@@ -9,6 +9,7 @@ curves of a map (:func:`~spherikin.sweeps.curves.trace_curves`).
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Callable, Iterator, Sequence
@@ -25,13 +26,14 @@ from ..kinematics.velocity import is_square
 from ..model import Mechanism
 from ..tolerances import LOCATE_XTOL
 from . import runner
-from .curves import Seeds, block_seeds, join_seeds, trace_seeds
-from .dataset import angle_values, curve_vars, layout, open_dataset, singular_vars
+from .curves import trace_seeds
+from .dataset import angle_values, curve_vars, layout, open_dataset, singular_vars, summary_dict
+from .digest import Digest
 from .grid import SweepSpec, check_spec, input_vectors, row_chunks
-from .locate import Brackets, SingularPose, brackets_1d, locate_brackets, merge_located
+from .locate import SingularPose, locate_brackets, merge_located
 from .measures import type_i_crossing
 from .poser import Poser
-from .stream import GridFile
+from .stream import GridFile, OutLock, finished
 
 FloatArray = NDArray[np.float64]
 
@@ -121,6 +123,12 @@ def chunk_variables(mech: Mechanism, spec: SweepSpec, poser: Poser, rows: slice)
     return values
 
 
+#: Samples per chunk by default: a sweep's and a map's on the closed form (fast), and
+#: where the poses need the numeric position analysis (slow: a chunk, and so a
+#: checkpoint, every few seconds).
+CHUNK_POINTS = {"sweep": 65536, "map": 262144, "numeric": 1024}
+
+
 def run(
     mech: Mechanism,
     spec: SweepSpec,
@@ -138,10 +146,11 @@ def run(
 
     The grid is computed in chunks of whole rows of the first swept input; each chunk
     is written to the file as it finishes (:class:`~spherikin.sweeps.stream.GridFile`),
-    so memory does not grow with the grid. Then the singular poses of a sweep are
-    located (Brent's method on the brackets the stored signed measures give) or the
-    curves of a map traced (from the seeds on the grid's edges), reading the file back
-    a chunk at a time.
+    so memory does not grow with the grid, and what the summary and the location of
+    singular poses need is kept from it (:class:`~spherikin.sweeps.digest.Digest`).
+    Then the singular poses of a sweep are located (Brent's method on the brackets the
+    signed measures give) or the curves of a map traced (from the seeds on the grid's
+    edges).
 
     Parameters
     ----------
@@ -151,21 +160,26 @@ def run(
         The NetCDF file, written as ``OUT.part-PID`` and renamed over ``OUT`` at the end
         or after an interruption (KeyboardInterrupt or any exception: the rows computed
         so far, ``computed`` true there, attribute ``complete`` 0) before the exception
-        propagates. Without it, the result is computed in a temporary file and returned
-        in memory.
+        propagates. Every `checkpoint_seconds` ``OUT`` is replaced by a copy of what is
+        computed, so that a process killed outright loses at most that much. Two runs
+        on one ``OUT`` are refused (a lock, ``OUT.lock``). Without `out`, the result is
+        computed in a temporary file and returned in memory.
     resume : bool
-        Continue the file `out`: keep its computed rows, compute the rest, then locate
-        the singular poses and trace the curves. The file must come from the same
-        mechanism and arguments.
+        Continue the file `out`: keep its computed chunks (read, not recomputed),
+        compute the rest, then locate the singular poses and trace the curves. A
+        complete file is returned as it is. The file must come from the same mechanism
+        and arguments.
     chunk_points : int, optional
-        Samples per chunk (whole rows of the first swept input); default 65536 for a
-        sweep, 262144 for a map.
+        Samples per chunk (whole rows of the first swept input); default
+        :data:`CHUNK_POINTS`: 65536 for a sweep, 262144 for a map, 1024 where the poses
+        need the numeric position analysis.
     progress : callable (stage, done, total), optional
         Stages ``"poses"`` (samples computed, of the grid's), ``"locate"`` (brackets
         searched), ``"curves"`` (seed points of the grid used up). May raise to
         interrupt.
     checkpoint_seconds : float
-        Unused (each chunk is flushed to the file as it is written); kept for callers.
+        The least time between checkpoints of `out` (each at least twenty times as
+        long as the last copy took).
     curves : bool
         Trace the curves of a map.
     curve_step : float
@@ -183,57 +197,107 @@ def run(
     Raises
     ------
     InputError
-        For bad arguments; ResumeError where `out` was made by another sweep.
+        For bad arguments, or where `out` cannot be written; ResumeError where `out` was
+        made by another sweep.
     """
     import shutil
     import tempfile
 
-    del checkpoint_seconds
-    check_spec(mech, spec)
-    if out is not None:
-        runner.check_out(out)
-    poser = Poser(mech, spec.branch)
-    lay = layout(mech, spec, poser)
-    chunks = row_chunks(spec, chunk_points or (65536 if len(spec.axes) == 1 else 262144))
-    rows_per = chunks[0].stop - chunks[0].start
     tmpdir = tempfile.mkdtemp(prefix="spherikin-") if out is None else None
     path = os.path.join(tmpdir, "sweep.nc") if tmpdir is not None else os.fspath(out)  # type: ignore[arg-type]
     try:
-        grid = GridFile.resume(path, lay, rows_per) if resume else GridFile.create(path, lay, rows_per)
-    except BaseException:
+        run_file(mech, spec, path, resume=resume, chunk_points=chunk_points, progress=progress,
+                 checkpoint_seconds=checkpoint_seconds, curves=curves, curve_step=curve_step, scheduler=scheduler)
         if tmpdir is not None:
-            shutil.rmtree(tmpdir, ignore_errors=True)
-        raise
-    per_row = int(np.prod(spec.shape[1:])) if len(spec.axes) > 1 else 1
-    try:
-        done_rows = grid.computed_rows(chunks)
-        todo = [k for k, d in enumerate(done_rows) if not d]
-        total = int(np.prod(spec.shape))
-        done = total - sum((chunks[k].stop - chunks[k].start) * per_row for k in todo)
-        if progress is not None:
-            progress("poses", done, total)
-        for k, values in _computed(mech, spec, poser, chunks, todo, scheduler):
-            grid.write(chunks[k], values)
-            done += (chunks[k].stop - chunks[k].start) * per_row
-            if progress is not None:
-                progress("poses", done, total)
-        found, traced = _locate_or_trace(mech, spec, poser, grid, chunks, progress, curves, curve_step)
-        grid.finish(singular_vars(mech, found), curve_vars(spec, traced),
-                    {"complete": 1, "curve_method": "continuation" if poser.closed else "grid edges",
-                     "locate_xtol_rad": LOCATE_XTOL})
-    except BaseException:
-        if tmpdir is not None:
-            grid.discard()
-            shutil.rmtree(tmpdir, ignore_errors=True)
-        else:
-            grid.close(complete=False)
-        raise
-    if tmpdir is not None:
-        try:
             return open_dataset(path, lazy=False)
-        finally:
+    finally:
+        if tmpdir is not None:
             shutil.rmtree(tmpdir, ignore_errors=True)
     return open_dataset(path, lazy=True)
+
+
+def run_file(
+    mech: Mechanism,
+    spec: SweepSpec,
+    out: str | os.PathLike[str],
+    *,
+    resume: bool = False,
+    chunk_points: int | None = None,
+    progress: Callable[[str, int, int], None] | None = None,
+    checkpoint_seconds: float = 10.0,
+    curves: bool = True,
+    curve_step: float = 0.02,
+    scheduler: Any = None,
+) -> dict[str, Any]:
+    """:func:`run` to the file `out`, giving its summary instead of the Dataset.
+
+    The summary (:func:`~spherikin.sweeps.dataset.summarize`'s) is taken from the
+    chunks as they are computed: the file is not read back, and neither xarray nor
+    dask is imported.
+
+    Returns
+    -------
+    dict
+        As :func:`~spherikin.sweeps.dataset.summarize`, and ``branch_method``.
+    """
+    check_spec(mech, spec)
+    runner.check_out(out)
+    poser = Poser(mech, spec.branch)
+    lay = layout(mech, spec, poser)
+    kind = "numeric" if not poser.closed else ("sweep" if len(spec.axes) == 1 else "map")
+    chunks = row_chunks(spec, chunk_points or CHUNK_POINTS[kind])
+    rows_per = chunks[0].stop - chunks[0].start
+    path = os.fspath(out)
+    with OutLock(path):
+        if resume:
+            ended = finished(path, lay)
+            if ended is not None:
+                return {**ended, "branch_method": lay.attrs["branch_method"]}
+        grid = GridFile.resume(path, lay, rows_per) if resume else GridFile.create(path, lay, rows_per)
+        signs = is_square(mech) and (len(spec.axes) == 1 or curves)
+        digest = Digest(spec, lay, signs)
+        try:
+            summary = _fill(mech, spec, poser, grid, digest, chunks, progress, checkpoint_seconds, curves,
+                            curve_step, scheduler)
+        except BaseException:
+            grid.close(complete=False, attrs={"summary": json.dumps(digest.tally.as_dict())})
+            raise
+    return {**summary, "branch_method": lay.attrs["branch_method"]}
+
+
+def _fill(mech: Mechanism, spec: SweepSpec, poser: Poser, grid: GridFile, digest: Digest, chunks: list[slice],
+          progress: Callable[[str, int, int], None] | None, checkpoint_seconds: float, curves: bool,
+          curve_step: float, scheduler: Any) -> dict[str, Any]:
+    """Compute the chunks not done, locate or trace, finish the file; its summary."""
+    per_row = int(np.prod(spec.shape[1:])) if len(spec.axes) > 1 else 1
+    done_rows = grid.computed_rows(chunks)
+    todo = [k for k, d in enumerate(done_rows) if not d]
+    for k, d in enumerate(done_rows):  # an earlier run's chunks: read, not recomputed
+        if d:
+            digest.add(k, chunks[k], grid.read(digest.needs(), chunks[k]))
+    total = int(np.prod(spec.shape))
+    done = total - sum((chunks[k].stop - chunks[k].start) * per_row for k in todo)
+    if progress is not None:
+        progress("poses", done, total)
+    for k, values in _computed(mech, spec, poser, chunks, todo, scheduler):
+        grid.write(chunks[k], values)
+        digest.add(k, chunks[k], values)
+        done += (chunks[k].stop - chunks[k].start) * per_row
+        if grid.due(checkpoint_seconds) and done < total:
+            grid.checkpoint({"summary": json.dumps(digest.tally.as_dict())})
+        if progress is not None:
+            progress("poses", done, total)
+    found, traced = _locate_or_trace(mech, spec, poser, digest, progress, curves, curve_step)
+    counts = digest.tally.as_dict()
+    attrs = {"complete": 1, "curve_method": "continuation" if poser.closed else "grid edges",
+             "locate_xtol_rad": LOCATE_XTOL, "summary": json.dumps(counts)}
+    sing, cv = singular_vars(mech, found), curve_vars(spec, traced)
+    grid.finish(sing, cv, attrs)
+    lay = grid.layout
+    at_file = {n: float(v.attrs.get("at_file", np.nan)) for n in mech.inputs for v in lay.variables
+               if v.name == f"angle_{n}"}
+    return summary_dict(counts, {**lay.attrs, **attrs}, at_file, {n: x[1] for n, x in sing.items()},
+                        cv["curve_id"][1], cv["curve_type"][1])
 
 
 def _computed(mech: Mechanism, spec: SweepSpec, poser: Poser, chunks: list[slice], todo: Sequence[int],
@@ -264,50 +328,30 @@ def _remote_chunk(mech: Mechanism, spec: SweepSpec, rows: slice, k: int) -> tupl
     return k, chunk_variables(mech, spec, Poser(mech, spec.branch), rows)
 
 
-def _locate_or_trace(mech: Mechanism, spec: SweepSpec, poser: Poser, grid: GridFile, chunks: list[slice],
+def _locate_or_trace(mech: Mechanism, spec: SweepSpec, poser: Poser, digest: Digest,
                      progress: Callable[[str, int, int], None] | None, curves: bool,
                      curve_step: float) -> tuple[list[SingularPose], list[tuple[str, FloatArray]]]:
-    """The singular poses of a sweep or the curves of a map, from the stored signed
-    measures read back a chunk at a time."""
-    if not is_square(mech) or (len(spec.axes) == 2 and not curves):
+    """The singular poses of a sweep or the curves of a map, from the brackets and
+    seeds the chunks gave."""
+    if not digest.signs:
         return [], []
-    d0 = spec.axes[0].name
     if len(spec.axes) == 1:
         a = spec.axes[0]
-        names = ["assembled", "signed_I", f"signed_I_step_{d0}", "signed_II"]
-        parts: list[Brackets] = []
-        last: dict[str, NDArray[Any]] | None = None
-        for rows, v in grid.chunks_of(chunks, names):
-            ok, gs, gt, f2 = (v[n] for n in names)
-            if last is not None:
-                ok, gs, gt, f2 = (np.concatenate([last[n], x]) for n, x in zip(names, (ok, gs, gt, f2)))
-                parts.append(brackets_1d(ok, gs, gt, f2).shifted(rows.start - 1))
-            else:
-                parts.append(brackets_1d(ok, gs, gt, f2).shifted(rows.start))
-            last = {n: x[-1:] for n, x in zip(names, (ok, gs, gt, f2))}
-        brackets = Brackets.join(parts)
+        brackets = digest.brackets()
         total = len(brackets.type_i) + len(brackets.type_ii) + len(brackets.folds)
         if progress is not None:
             progress("locate", 0, total)
         base = input_vectors(mech, spec, slice(0, 1))[0].copy()
         index = mech.inputs.index(a.name)
-        roots = locate_brackets(mech, poser, base, index, brackets, lambda k: math.radians(a.start + a.step * k))
+        roots = locate_brackets(mech, poser, base, index, brackets, lambda k: math.radians(a.start + a.step * k),
+                                (math.radians(a.start), math.radians(a.start + a.step * (a.size - 1))))
         found = merge_located(mech, poser, base, index, roots, spec.tol)
         if progress is not None:
             progress("locate", total, total)
         return found, []
-    d1 = spec.axes[1].name
-    names = ["assembled", "signed_I", f"signed_I_step_{d0}", f"signed_I_step_{d1}", "signed_II"]
-    seeds: list[Seeds] = []
-    prev: dict[str, NDArray[Any]] | None = None
-    for rows, v in grid.chunks_of(chunks, names):
-        block = {"ok": v["assembled"], "g_self": v["signed_I"], "step0": v[f"signed_I_step_{d0}"],
-                 "step1": v[f"signed_I_step_{d1}"], "f2": v["signed_II"]}
-        seeds.append(block_seeds(spec, rows.start, block, prev))
-        prev = {k: block[k][-1:] for k in ("ok", "g_self", "f2")}
-    traced = trace_seeds(mech, poser, spec, join_seeds(seeds), curve_step,
+    traced = trace_seeds(mech, poser, spec, digest.seeds(), curve_step,
                          None if progress is None else (lambda d, t: progress("curves", d, t)))
     return [], traced
 
 
-__all__ = ["chunk_variables", "compute_chunk", "run"]
+__all__ = ["CHUNK_POINTS", "chunk_variables", "compute_chunk", "run", "run_file"]

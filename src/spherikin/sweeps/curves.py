@@ -253,7 +253,7 @@ Seeds = dict[str, list[tuple[FloatArray, Any]]]
 
 
 def block_seeds(spec: SweepSpec, row0: int, block: dict[str, NDArray[Any]],
-                previous: dict[str, NDArray[Any]] | None = None) -> Seeds:
+                previous: dict[str, NDArray[Any]] | None = None, axes: tuple[int, ...] = (0, 1)) -> Seeds:
     """The seeds on the grid edges of a block of rows of a map.
 
     Parameters
@@ -268,6 +268,9 @@ def block_seeds(spec: SweepSpec, row0: int, block: dict[str, NDArray[Any]],
     previous : dict of ndarray, shape (1, n_1), optional
         ``ok``, ``g_self`` and ``f2`` of row ``row0 - 1``, for the edges between the
         previous block and this one.
+    axes : tuple of int
+        The edges looked at: along the first swept input (0: between rows) and along
+        the second (1: within rows).
 
     Returns
     -------
@@ -292,6 +295,8 @@ def block_seeds(spec: SweepSpec, row0: int, block: dict[str, NDArray[Any]],
              (1, block["ok"][:, :-1], block["ok"][:, 1:], block["g_self"][:, :-1], block["step1"][:, 1:],
               block["f2"][:, :-1], block["f2"][:, 1:], row0)]
     for axis, okp, okq, gp, gq, fp, fq, r0 in edges:
+        if axis not in axes:
+            continue
         both = okp & okq
 
         def point(i: int, j: int, t: float, axis: int = axis, r0: int = r0) -> FloatArray:

@@ -288,8 +288,16 @@ def open_dataset(path: str | os.PathLike[str], lazy: bool = False) -> Any:
         raise InputError(f"{os.fspath(path)}: not a readable NetCDF file ({exc})") from None
 
 
-def summarize(ds: Any) -> dict[str, Any]:
+def summarize(ds: Any, stored: bool = True) -> dict[str, Any]:
     """Counts and extremes of a sweep or map Dataset, for the summary table.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    stored : bool
+        Take the counts and extremes from the attribute ``summary`` that a run writes
+        (taken from each chunk as it was computed) where the file has it; otherwise, or
+        with False, compute them from the variables (one pass over the file).
 
     Returns
     -------
@@ -301,7 +309,22 @@ def summarize(ds: Any) -> dict[str, Any]:
         absolute angles), ``type``, ``conditions``), ``curves`` (number per type),
         ``complete``.
     """
-    # every reduction in one pass over the file (dask) or the arrays (in memory)
+    if stored and "summary" in ds.attrs:
+        counts = json.loads(str(ds.attrs["summary"]))
+    else:
+        counts = _counted(ds)
+    inputs = [n for n in str(ds.attrs.get("inputs", "")).split(",") if n]
+    at_file = {n: float(ds[f"angle_{n}"].attrs.get("at_file", np.nan)) for n in inputs if f"angle_{n}" in ds}
+    singular = {str(v): np.asarray(ds[v].values) for v in ds.data_vars if ds[v].dims == ("singular",)}
+    ids = np.asarray(ds["curve_id"].values) if "curve_id" in ds else np.zeros(0, dtype=np.int32)
+    kinds = np.asarray(ds["curve_type"].values) if "curve_type" in ds else np.zeros(0, dtype=str)
+    return summary_dict(counts, ds.attrs, at_file, singular, ids, kinds)
+
+
+def _counted(ds: Any) -> dict[str, Any]:
+    """The counts and extremes of a Dataset's variables (see
+    :meth:`spherikin.sweeps.digest.Tally.as_dict`), every reduction in one pass over the
+    file (dask) or the arrays (in memory)."""
     exprs: dict[str, Any] = {
         "samples": ds["type"].size,
         "computed": ds["computed"].sum(),
@@ -309,60 +332,77 @@ def summarize(ds: Any) -> dict[str, Any]:
     }
     for code, name in enumerate(TYPE_NAMES):
         exprs[f"type_{name}"] = (ds["type"] == code).sum()
-    extremes = ["ratio", *(str(v) for v in ds.data_vars if str(v).startswith(("measure_", "transmission_"))
-                           and ds[v].dims == ds["type"].dims)]
-    if "output_angle" in ds:
-        extremes.append("output_angle")
+    extremes = [str(v) for v in ds.data_vars if ds[v].dims == ds["type"].dims and (
+        str(v) == "ratio" or str(v) == "output_angle" or str(v).startswith(("measure_", "transmission_")))]
     for v in extremes:
         exprs[f"{v}__min"] = ds[v].min(skipna=True)
-        if not v.startswith("measure_"):
-            exprs[f"{v}__max"] = ds[v].max(skipna=True)
+        exprs[f"{v}__max"] = ds[v].max(skipna=True)
     values = _compute(exprs)
-    out: dict[str, Any] = {
-        "samples": int(values["samples"]),
-        "computed": int(values["computed"]),
-        "assembled": int(values["assembled"]),
-        "complete": bool(int(ds.attrs.get("complete", 0))),
-    }
-    for name in TYPE_NAMES:
-        out[f"type_{name}"] = int(values[f"type_{name}"])
 
     def finite_or_none(x: Any) -> float | None:
         x = float(x)
         return x if math.isfinite(x) else None
 
-    out["ratio_min"] = finite_or_none(values["ratio__min"])
-    out["ratio_max"] = finite_or_none(values["ratio__max"])
-    for v in extremes:
+    return {"samples": int(values["samples"]), "computed": int(values["computed"]),
+            "assembled": int(values["assembled"]),
+            "types": {name: int(values[f"type_{name}"]) for name in TYPE_NAMES},
+            "min": {v: finite_or_none(values[f"{v}__min"]) for v in extremes},
+            "max": {v: finite_or_none(values[f"{v}__max"]) for v in extremes}}
+
+
+def summary_dict(counts: dict[str, Any], attrs: dict[str, Any], at_file: dict[str, float],
+                 singular: dict[str, NDArray[Any]], curve_id: NDArray[Any], curve_type: NDArray[Any]) -> dict[str, Any]:
+    """The summary of :func:`summarize`, from its parts.
+
+    Parameters
+    ----------
+    counts : dict
+        ``samples``, ``computed``, ``assembled``, ``types`` (name -> count), ``min`` and
+        ``max`` (variable -> extreme or None).
+    attrs : dict
+        The file's attributes (``complete``, ``inputs``).
+    at_file : dict
+        Each input's absolute angle at the file's pose (degrees).
+    singular : dict of ndarray
+        The variables of dim ``singular``.
+    curve_id, curve_type : ndarray
+        The variables of dim ``curve_point``.
+    """
+    lo, hi = counts["min"], counts["max"]
+    out: dict[str, Any] = {
+        "samples": int(counts["samples"]),
+        "computed": int(counts["computed"]),
+        "assembled": int(counts["assembled"]),
+        "complete": bool(int(attrs.get("complete", 0))),
+    }
+    for name in TYPE_NAMES:
+        out[f"type_{name}"] = int(counts["types"][name])
+    out["ratio_min"], out["ratio_max"] = lo.get("ratio"), hi.get("ratio")
+    for v in sorted(lo):
         if v.startswith("measure_"):
-            out[v] = finite_or_none(values[f"{v}__min"])
-    if "output_angle" in ds:
-        out["output_angle_min"] = finite_or_none(values["output_angle__min"])
-        out["output_angle_max"] = finite_or_none(values["output_angle__max"])
-    for v in extremes:
+            out[v] = lo[v]
+    if "output_angle" in lo:
+        out["output_angle_min"], out["output_angle_max"] = lo["output_angle"], hi["output_angle"]
+    for v in sorted(lo):
         if v.startswith("transmission_"):
-            out[f"{v}_min"] = finite_or_none(values[f"{v}__min"])
-            out[f"{v}_max"] = finite_or_none(values[f"{v}__max"])
-    inputs = str(ds.attrs.get("inputs", "")).split(",")
-    at_file = {n: float(ds[f"angle_{n}"].attrs.get("at_file", np.nan)) for n in inputs if f"angle_{n}" in ds}
+            out[f"{v}_min"], out[f"{v}_max"] = lo[v], hi[v]
+    inputs = [n for n in str(attrs.get("inputs", "")).split(",") if n]
     sing = []
-    n_sing = ds.sizes.get("singular", 0)
+    n_sing = len(singular.get("singular_type", ()))
     for k in range(n_sing):
-        offsets = {n: float(ds[f"singular_{n}"].values[k]) for n in inputs if f"singular_{n}" in ds}
+        offsets = {n: float(singular[f"singular_{n}"][k]) for n in inputs if f"singular_{n}" in singular}
         absolute = {n: float(np.degrees(wrap(np.radians(v + at_file[n])))) for n, v in offsets.items()
                     if math.isfinite(at_file.get(n, np.nan))}
         sing.append({
             **offsets,
             "absolute": absolute,
-            "type": str(ds["singular_type"].values[k]),
-            "conditions": str(ds["singular_conditions"].values[k]),
+            "type": str(singular["singular_type"][k]),
+            "conditions": str(singular["singular_conditions"][k]),
         })
     out["singular"] = sing
-    ids = ds["curve_id"].values if "curve_id" in ds else np.zeros(0)
-    kinds = ds["curve_type"].values if "curve_type" in ds else np.zeros(0)
     curves: dict[str, int] = {}
-    for cid in np.unique(ids):
-        kind = str(kinds[ids == cid][0])
+    for cid in np.unique(curve_id):
+        kind = str(curve_type[curve_id == cid][0])
         curves[kind] = curves.get(kind, 0) + 1
     out["curves"] = curves
     return out
@@ -395,5 +435,6 @@ __all__ = [
     "open_dataset",
     "singular_vars",
     "summarize",
+    "summary_dict",
     "write_dataset",
 ]

@@ -5,8 +5,13 @@ every variable chunked along the swept inputs, writes the rows of one chunk at a
 (data first, then ``computed``, then a flush), reads them back a chunk at a time, and
 adds the located poses and traced curves at the end. It works on ``OUT.part-PID``
 beside the file ``OUT`` and renames it over ``OUT`` when the run ends, completed or
-interrupted, so that ``OUT`` is always a whole file. To resume, the file ``OUT`` is
-copied to the part file and continued there.
+interrupted, so that ``OUT`` is always a whole file. At checkpoints (:meth:`checkpoint`)
+a copy of the part file, flushed, replaces ``OUT``, so that even a process killed
+outright (SIGKILL, a power cut) leaves the last checkpoint. Interrupts are held back
+while the file is written (:func:`spherikin.interrupts.deferred_interrupts`). To
+resume, the file ``OUT`` is copied byte for byte to the part file and continued there.
+
+:class:`OutLock` keeps two runs from writing the same ``OUT``.
 
 The format is NetCDF-4 (HDF5), read by xarray as the Dataset of :mod:`spherikin.sweeps`:
 booleans are stored as int8 with the attribute ``dtype = "bool"`` (as xarray writes
@@ -15,14 +20,21 @@ them), floats with a NaN fill, strings as variable-length strings.
 
 from __future__ import annotations
 
+import errno
+import glob
+import json
 import os
+import shutil
+import time
 from collections.abc import Iterator, Sequence
-from typing import Any
+from types import TracebackType
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..interrupts import deferred_interrupts
 from .dataset import Layout
 
 FloatArray = NDArray[np.float64]
@@ -84,8 +96,13 @@ class GridFile:
         #: variables until :meth:`close` fills them (HDF5 leaves them undefined).
         self.fresh = fresh
         self.written: list[tuple[int, int]] = []
+        #: A resumed file that a whole run finished (nothing left to do).
+        self.complete = False
         #: The ``computed`` rows of the last chunk written (reused).
         self._ones: NDArray[np.int8] | None = None
+        #: When the last checkpoint was made, and how long its copy took.
+        self.checkpointed = time.monotonic()
+        self.copy_seconds = 0.0
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -106,6 +123,7 @@ class GridFile:
         """
         nc4 = _netcdf4()
         path = os.fspath(path)
+        _remove_stale_parts(path)
         part = f"{path}.part-{os.getpid()}"
         nc = nc4.Dataset(part, "w", format="NETCDF4")
         try:
@@ -134,16 +152,21 @@ class GridFile:
                     attrs["dtype"] = "bool"
                 var.setncatts({k: (np.asarray(x) if isinstance(x, list) else x) for k, x in attrs.items()})
             nc.setncatts(layout.attrs)
+            grid = cls(nc, path, part, layout)
+            with deferred_interrupts():
+                grid._fill_unwritten()  # every row not computed, until it is written
+                nc.sync()
         except BaseException:
             nc.close()
             os.remove(part)
             raise
-        return cls(nc, path, part, layout)
+        return grid
 
     @classmethod
     def resume(cls, path: str | os.PathLike[str], layout: Layout, rows_per_chunk: int) -> GridFile:
         """Continue the file ``OUT`` of an earlier run of the same sweep: a new part
-        file with its computed samples copied over, a chunk at a time.
+        file, a byte-for-byte copy of ``OUT``, opened to be written on. Its attribute
+        :attr:`complete` says whether the earlier run finished.
 
         Raises
         ------
@@ -164,24 +187,25 @@ class GridFile:
         except OSError as exc:
             raise InputError(f"{path}: not a readable NetCDF file ({exc})", "resume") from None
         try:
-            if getattr(old, "spec", None) != layout.attrs["spec"] or "computed" not in old.variables:
-                raise ResumeError(f"{path} was made with another mechanism or other arguments; "
-                                  "give the same ones, or do not resume")
-            new = cls.create(path, layout, rows_per_chunk)
-            try:
-                step = max(1, rows_per_chunk)
-                for lo in range(0, layout.shape[0], step):
-                    rows = slice(lo, min(layout.shape[0], lo + step))
-                    for v in layout.variables:
-                        if v.name in old.variables:
-                            new.nc.variables[v.name][rows] = old.variables[v.name][rows]
-                    new.written.append((rows.start, rows.stop))
-            except BaseException:
-                new.discard()
-                raise
-            new.fresh = False
+            same = getattr(old, "spec", None) == layout.attrs["spec"] and "computed" in old.variables
+            complete = bool(int(getattr(old, "complete", 0)))
         finally:
             old.close()
+        if not same:
+            raise ResumeError(f"{path} was made with another mechanism or other arguments; "
+                              "give the same ones, or do not resume")
+        _remove_stale_parts(path)
+        part = f"{path}.part-{os.getpid()}"
+        try:
+            with deferred_interrupts():
+                shutil.copyfile(path, part)
+            nc = nc4.Dataset(part, "a")
+        except BaseException:
+            if os.path.exists(part):
+                os.remove(part)
+            raise
+        new = cls(nc, path, part, layout, fresh=False)
+        new.complete = complete
         return new
 
     # ------------------------------------------------------------------ rows
@@ -199,20 +223,53 @@ class GridFile:
         Booleans are written as their bytes (int8 0 and 1), without a copy.
         """
         names = {v.name: v for v in self.layout.variables}
-        for name, value in values.items():
-            v = names.get(name)
-            if v is None or name == "computed":
-                continue
-            arr = np.asarray(value)
-            if arr.dtype == np.bool_:
-                arr = arr.view(np.int8)  # stored as int8 (0, 1): the same bytes
-            self.nc.variables[name][rows] = arr
         shape = (rows.stop - rows.start, *self.layout.shape[1:])
         if self._ones is None or self._ones.shape != shape:
             self._ones = np.ones(shape, dtype=np.int8)
-        self.nc.variables["computed"][rows] = self._ones
-        self.nc.sync()
+        with deferred_interrupts(), self._failures():
+            for name, value in values.items():
+                v = names.get(name)
+                if v is None or name == "computed":
+                    continue
+                arr = np.asarray(value)
+                if arr.dtype == np.bool_:
+                    arr = arr.view(np.int8)  # stored as int8 (0, 1): the same bytes
+                self.nc.variables[name][rows] = arr
+            self.nc.variables["computed"][rows] = self._ones
+            self.nc.sync()
         self.written.append((rows.start, rows.stop))
+
+    def checkpoint(self, attrs: dict[str, Any] | None = None) -> None:
+        """Make ``OUT`` a copy of the part file as it is now (flushed, attribute
+        ``complete`` 0, `attrs` set), replacing the earlier checkpoint atomically.
+
+        The copy is written as ``OUT.ckpt-PID`` and renamed over ``OUT``; a process
+        killed at any moment leaves the earlier checkpoint or this one.
+        """
+        begin = time.monotonic()
+        tmp = f"{self.path}.ckpt-{os.getpid()}"
+        with deferred_interrupts(), self._failures():
+            try:
+                self.nc.setncatts({**(attrs or {}), "complete": 0})
+                self.nc.sync()
+                shutil.copyfile(self.part, tmp)
+                os.replace(tmp, self.path)
+            finally:
+                if os.path.exists(tmp):
+                    os.remove(tmp)
+        self.checkpointed = time.monotonic()
+        self.copy_seconds = self.checkpointed - begin
+
+    def due(self, seconds: float) -> bool:
+        """Whether a checkpoint is due: `seconds` since the last one, and at least
+        twenty times as long as the last copy took (so that copying a large file costs
+        at most a twentieth of the run)."""
+        return time.monotonic() - self.checkpointed >= max(seconds, 20.0 * self.copy_seconds)
+
+    def _failures(self) -> Any:
+        """A context turning a failed write (a full disk, an I/O error) into an
+        InputError that names the file."""
+        return _WriteFailure(self.path)
 
     def _fill_unwritten(self) -> None:
         """Write the fill values of the integer and boolean variables into the rows
@@ -263,6 +320,11 @@ class GridFile:
         attrs : dict
             Attributes to set (``complete`` among them).
         """
+        with deferred_interrupts(), self._failures():
+            self._add_found(singular, curves, attrs)
+        self.close()
+
+    def _add_found(self, singular: dict[str, Any], curves: dict[str, Any], attrs: dict[str, Any]) -> None:
         nc = self.nc
         for dim, group in (("singular", singular), ("curve_point", curves)):
             n = len(next(iter(group.values()))[1]) if group else 0
@@ -282,30 +344,163 @@ class GridFile:
                 if extra:
                     var.setncatts(extra)
         nc.setncatts(attrs)
-        self.close()
 
-    def close(self, complete: bool | None = None) -> None:
-        """Close and rename the part file over the file (with ``complete`` set if given)."""
+    def close(self, complete: bool | None = None, attrs: dict[str, Any] | None = None) -> None:
+        """Close and rename the part file over the file (with ``complete`` and `attrs`
+        set if given)."""
         if self.nc is None:
             return
-        try:
-            if self.nc.isopen():
-                self._fill_unwritten()
-            if complete is not None and self.nc.isopen():
-                self.nc.setncattr("complete", int(complete))
-        finally:
-            if self.nc.isopen():
-                self.nc.close()
-            self.nc = None
-            os.replace(self.part, self.path)
+        with deferred_interrupts(), self._failures():
+            try:
+                if self.nc.isopen():
+                    self.nc.setncatts({**(attrs or {}), **({} if complete is None else {"complete": int(complete)})})
+            finally:
+                if self.nc.isopen():
+                    self.nc.close()
+                self.nc = None
+                os.replace(self.part, self.path)
 
     def discard(self) -> None:
         """Close and remove the part file (the run failed before computing anything)."""
-        if self.nc is not None and self.nc.isopen():
-            self.nc.close()
-        self.nc = None
-        if os.path.exists(self.part):
-            os.remove(self.part)
+        with deferred_interrupts():
+            try:
+                if self.nc is not None and self.nc.isopen():
+                    self.nc.close()
+            except (OSError, RuntimeError):
+                pass
+            self.nc = None
+            if os.path.exists(self.part):
+                os.remove(self.part)
 
 
-__all__ = ["GridFile"]
+class _WriteFailure:
+    """Turns an OSError (or netCDF's RuntimeError) of a write into an InputError naming
+    the file and the reason."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, InputError):
+            reason = os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno else str(exc)
+            raise InputError(f"cannot write {self.path!r}: {reason}", "out", value=self.path) from None
+
+
+def finished(path: str | os.PathLike[str], layout: Layout) -> dict[str, Any] | None:
+    """The summary of ``OUT`` where a whole run of the same sweep made it (nothing is
+    left to do on resuming), else None.
+
+    The counts are the file's attribute ``summary``, the located poses and curves its
+    variables (:func:`~spherikin.sweeps.dataset.summary_dict`).
+    """
+    from .dataset import summary_dict
+
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        return None
+    nc4 = _netcdf4()
+    try:
+        nc = nc4.Dataset(path, "r")
+    except OSError:
+        return None
+    try:
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
+        if (attrs.get("spec") != layout.attrs["spec"] or not int(attrs.get("complete", 0))
+                or "summary" not in attrs):
+            return None
+        counts = json.loads(str(attrs["summary"]))
+        found = {n: np.asarray(v[:]) for n, v in nc.variables.items() if v.dimensions == ("singular",)}
+        ids = np.asarray(nc.variables["curve_id"][:]) if "curve_id" in nc.variables else np.zeros(0, np.int32)
+        kinds = np.asarray(nc.variables["curve_type"][:]) if "curve_type" in nc.variables else np.zeros(0, str)
+        at_file = {v.name[6:]: float(v.attrs.get("at_file", np.nan)) for v in layout.variables
+                   if v.name.startswith("angle_")}
+    finally:
+        nc.close()
+    return summary_dict(counts, attrs, at_file, found, ids, kinds)
+
+
+def _remove_stale_parts(path: str) -> None:
+    """Remove the part and checkpoint files of ``OUT`` left by runs that were killed
+    (their process no longer exists)."""
+    for name in glob.glob(glob.escape(path) + ".part-*") + glob.glob(glob.escape(path) + ".ckpt-*"):
+        pid = name.rsplit("-", 1)[-1]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            try:
+                os.remove(name)
+            except OSError:
+                pass
+        except PermissionError:
+            pass
+
+
+class OutLock:
+    """An exclusive lock on ``OUT`` (the file ``OUT.lock`` beside it, locked with
+    ``flock``), held while a run writes ``OUT``: a second run on the same file is
+    refused at once. The operating system releases it when the process ends, however
+    it ends; the lock file is removed when the run ends.
+
+    Raises
+    ------
+    InputError
+        (argument ``"out"``) where another run holds it.
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = os.fspath(path) + ".lock"
+        self.fd: int | None = None
+
+    def __enter__(self) -> Self:
+        import fcntl
+
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                os.close(fd)
+                if exc.errno in (errno.EAGAIN, errno.EACCES):
+                    other = _read_pid(self.path)
+                    raise InputError(f"another run{f' (process {other})' if other else ''} is writing "
+                                     f"{self.path[:-5]!r}; wait for it, or give another file", "out",
+                                     value=self.path[:-5]) from None
+                raise
+            try:  # the file locked is still the one at the path (not removed by a run ending)
+                same = os.path.samestat(os.fstat(fd), os.stat(self.path))
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps({"pid": os.getpid()}).encode())
+        self.fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.remove(self.path)
+        except OSError:
+            pass
+        os.close(self.fd)
+        self.fd = None
+
+
+def _read_pid(path: str) -> int | None:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return int(json.load(f)["pid"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+__all__ = ["GridFile", "OutLock", "finished"]
