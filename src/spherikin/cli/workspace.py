@@ -140,6 +140,13 @@ def workspace_command(
     axis: Annotated[str | None, typer.Option("--axis", help=_AXIS_HELP)] = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="The NetCDF file to write.")] = Path("workspace.nc"),
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity type.")] = 1e-9,
+    numeric: Annotated[bool, typer.Option(
+        "--numeric", help="Solve every leg numerically, also the dyads (as ik --numeric; legs that are not dyads "
+        "are always solved so). Without closed forms no curves are traced.")] = False,
+    condition_limit: Annotated[float, typer.Option(
+        "--condition-limit", help="The condition number above which an output counts as ill-conditioned (the "
+        "summary's ill-conditioned fraction).")] = 10.0,
+    resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     curves: Annotated[bool, typer.Option(help="Trace the singularity curves.")] = True,
     chunk: Annotated[int | None, typer.Option(
         help="Rows of the grid (tilts or elevations) per chunk, each written to the file as it is done "
@@ -149,8 +156,9 @@ def workspace_command(
 ) -> None:
     """The orientation workspace: a grid of tilt and azimuth at one torsion (a point output: azimuth and
     elevation), per working mode whether it is reachable, its singularity type, condition number and measures,
-    and the type I and II curves traced by continuation; the summary gives each mode's reachable and singular
-    fractions, its largest singularity-free tilt about home and its global conditioning index."""
+    and the type I and II curves traced by continuation; the summary gives each mode's reachable and
+    ill-conditioned fractions, its largest singularity-free tilt about home (flagged where the grid's edge bounds
+    it) and its global conditioning index. Ctrl-C keeps what was computed; --resume completes it."""
     from ..workspace import run_workspace, summarize_workspace, workspace_spec
     from .sweep import _progress
 
@@ -160,15 +168,17 @@ def workspace_command(
         raise InputError(f"expected a positive number of rows, got {chunk}", "chunk")
     spec = workspace_spec(mechanism, tilt=_range(tilt, "--tilt"), azimuth=_range(azimuth, "--azimuth"),
                           torsion=torsion, elevation=_range(elevation, "--elevation"), mode=mode, tol=tol,
-                          axis=_numbers(axis, "--axis", 3))
+                          axis=_numbers(axis, "--axis", 3), method="numeric" if numeric else "auto",
+                          condition_limit=condition_limit)
     with _progress(progress and not json_out) as update:
         try:
-            ds = run_workspace(mechanism, spec, out, curves=curves, rows_per_block=chunk, progress=update)
+            ds = run_workspace(mechanism, spec, out, curves=curves, rows_per_block=chunk, resume=resume,
+                               progress=update)
         except KeyboardInterrupt:
             from ._app import err_console
 
-            err_console.print(f"the results computed so far are in {escape(str(out))} (attribute complete 0)",
-                              highlight=False)
+            err_console.print(f"the results computed so far are in {escape(str(out))} (attribute complete 0); "
+                              "run the same command with --resume to complete it", highlight=False)
             raise
     summary = summarize_workspace(ds)
     summary["out"] = str(out)
@@ -189,10 +199,11 @@ def _print_summary(name: str, summary: dict[str, Any]) -> None:
     where = f"at torsion {summary['torsion']:g} deg" if orientation else "of the output point"
     free = "largest_free_tilt" if orientation else "largest_free_radius"
     table = Table(title=f"workspace of {escape(name)} {where}: {summary['samples']} outputs",
-                  caption=("fractions of the grid's outputs; free " + ("tilt" if orientation else "radius")
-                           + ": about home, reachable and non-singular; GCI: area-weighted mean of 1/condition "
-                           "number over the reachable outputs; * the file's mode"))
-    for column, justify in (("mode", "left"), ("reachable", "right"), ("singular", "right"),
+                  caption=("reachable: of the grid's outputs; ill-conditioned: of the mode's reachable area, condition "
+                           f"number above {summary['condition_limit']:g}; free " + ("tilt" if orientation else "radius")
+                           + ": about home, reachable and non-singular (>= : the grid's edge, a lower bound); GCI: "
+                           "area-weighted mean of 1/condition number over the reachable outputs; * the file's mode"))
+    for column, justify in (("mode", "left"), ("reachable", "right"), ("ill-conditioned", "right"),
                             ("free tilt (deg)" if orientation else "free radius (deg)", "right"), ("GCI", "right"),
                             ("min condition", "right"), ("curves I / II", "right")):
         table.add_column(column, justify=justify)  # type: ignore[arg-type]
@@ -202,7 +213,9 @@ def _print_summary(name: str, summary: dict[str, Any]) -> None:
 
     for m in summary["modes"]:
         table.add_row(m["label"] + (" *" if m["home"] else ""), fmt(m["reachable_fraction"], 4),
-                      fmt(m["singular_fraction"], 4), fmt(m[free], 8), fmt(m["gci"], 6), fmt(m["condition_min"], 6),
+                      fmt(m["ill_conditioned_fraction"], 4),
+                      (">= " if m.get(f"{free}_lower_bound") else "") + fmt(m[free], 8), fmt(m["gci"], 6),
+                      fmt(m["condition_min"], 6),
                       f"{m['curves']['I']} / {m['curves']['II']}")
     print_table(table)
     points = summary["singular_points"]

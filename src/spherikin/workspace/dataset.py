@@ -10,11 +10,16 @@ variables ("Workspace files").
 Summary, per working mode:
 
 * ``reachable_fraction``: the grid's samples where the mode's legs reach, over all samples;
-* ``singular_fraction``: the samples whose type by the rank truth is not "none" (at the
-  tolerance), over all samples;
+* ``ill_conditioned_fraction``: the part of the mode's reachable region (area-weighted as
+  the GCI) whose condition number exceeds the spec's ``condition_limit`` (default 10;
+  infinite at a singular sample), so near a singularity;
 * ``largest_free_tilt`` (a point output: ``largest_free_radius``): the largest r such that
   every output closer than r to home is reachable and on no singularity curve
-  (:func:`~spherikin.workspace.curves.largest_free_radius`), degrees;
+  (:func:`~spherikin.workspace.curves.largest_free_radius`), degrees; where legs are solved
+  numerically (no curves), the distance from home of the nearest sample that is not
+  reachable or singular by the rank truth (``free_method`` "grid"); with
+  ``largest_free_tilt_lower_bound`` true where nothing bounds it within the grid (the
+  value is then the grid's extent, and the true one is at least that);
 * ``gci``, the global conditioning index of Gosselin and Angeles: the mean of 1/kappa over
   the reachable part of the grid, each sample weighted by the area it stands for on the
   sphere of the platform axis's directions (sin theta; for a point output cos el), 1/kappa
@@ -51,13 +56,22 @@ from .curves import (
     self_motion_points,
     trace_all,
 )
-from .grid import Evaluator, WorkspaceSpec, compute_rows, variable_names
+from .grid import (
+    Evaluator,
+    WorkspaceSpec,
+    compute_rows,
+    seed_data,
+    solved_numerically,
+    variable_names,
+)
 from .ik import branch_label
 
 FloatArray = NDArray[np.float64]
 
 #: Outputs (rows x azimuths) per block; the block's modes are analysed together.
 BLOCK_OUTPUTS = 4096
+#: The same where legs are solved numerically (slower: the progress moves per block).
+NUMERIC_BLOCK_OUTPUTS = 256
 
 _COORDS = {
     "tilt": "tilt theta of the output link (tilt and torsion, Bonev-Gosselin)",
@@ -120,8 +134,7 @@ def workspace_layout(mech: Mechanism, ev: Evaluator, spec: WorkspaceSpec) -> Wor
 
 
 def _home(ev: Evaluator, spec: WorkspaceSpec) -> int:
-    home = tuple(leg.file_branch if leg.kind == "dyad" else 0 for leg in ev.plan.legs)
-    return spec.modes.index(home) if home in spec.modes else -1
+    return spec.modes.index(spec.home) if spec.home in spec.modes else -1
 
 
 class WorkspaceFile(GridFile):
@@ -155,24 +168,32 @@ class WorkspaceFile(GridFile):
 class _Sums:
     """The summary's sums per mode, accumulated block by block."""
 
-    def __init__(self, n_modes: int) -> None:
+    def __init__(self, n_modes: int, limit: float, distance: Callable[[slice], FloatArray]) -> None:
+        self.limit = limit
+        self.distance = distance  # of each sample of rows from home (r, n_az), radians
+        self.nearest_bad = np.full(n_modes, np.inf)
+        self.ill = np.zeros(n_modes)
         self.samples = 0
         self.reachable = np.zeros(n_modes, dtype=np.int64)
-        self.singular = np.zeros(n_modes, dtype=np.int64)
         self.weight = np.zeros(n_modes)
         self.inverse = np.zeros(n_modes)
         self.count_weight = np.zeros(n_modes)
         self.count_inverse = np.zeros(n_modes)
         self.kappa_min = np.full(n_modes, np.inf)
 
-    def add(self, values: dict[str, NDArray[Any]], weights: FloatArray) -> None:
-        reach = values["reachable"]
+    def add(self, rows: slice, values: dict[str, NDArray[Any]], weights: FloatArray) -> None:
+        reach = np.asarray(values["reachable"], dtype=bool)
         kappa = values["condition_number"]
         self.samples += reach.shape[0] * reach.shape[1]
         self.reachable += reach.sum(axis=(0, 1))
-        self.singular += (reach & (values["type"] > 0)).sum(axis=(0, 1))
+        bad = ~reach | (values["type"] > 0)
+        dist = np.broadcast_to(self.distance(rows)[..., None], bad.shape)
+        if bad.size:
+            self.nearest_bad = np.minimum(self.nearest_bad, np.where(bad, dist, np.inf).min(axis=(0, 1)))
         inv = np.where(reach & np.isfinite(kappa) & (kappa > 0), 1.0 / np.where(kappa > 0, kappa, 1.0), 0.0)
         w = np.broadcast_to(weights[:, None, None], reach.shape) * reach
+        with np.errstate(invalid="ignore"):
+            self.ill += (w * ~(kappa <= self.limit)).sum(axis=(0, 1))
         self.weight += w.sum(axis=(0, 1))
         self.inverse += (w * inv).sum(axis=(0, 1))
         self.count_weight += reach.sum(axis=(0, 1))
@@ -180,6 +201,10 @@ class _Sums:
         with np.errstate(invalid="ignore"):
             k = np.where(reach, kappa, np.inf)
         self.kappa_min = np.minimum(self.kappa_min, k.min(axis=(0, 1)) if k.size else np.inf)
+
+    def ill_fraction(self) -> FloatArray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(self.weight > 0, self.ill / self.weight, np.nan)
 
     def gci(self) -> FloatArray:
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -189,7 +214,7 @@ class _Sums:
 
 
 def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[str] | None = None, *,
-                  curves: bool = True, rows_per_block: int | None = None,
+                  curves: bool = True, rows_per_block: int | None = None, resume: bool = False,
                   progress: Callable[[str, int, int], None] | None = None) -> Any:
     """Compute a workspace grid, write it to `out` (NetCDF) and return it as a Dataset.
 
@@ -198,9 +223,13 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     out : path, optional
         The file; without it the grid is written to a temporary file and read back.
     curves : bool
-        Trace the singularity curves.
+        Trace the singularity curves (where every leg is solved in closed form).
     rows_per_block : int, optional
-        Rows per block (default: about :data:`BLOCK_OUTPUTS` outputs).
+        Rows per block (default: about :data:`BLOCK_OUTPUTS` outputs,
+        :data:`NUMERIC_BLOCK_OUTPUTS` where legs are solved numerically).
+    resume : bool
+        Continue the file `out` of an interrupted run of the same spec: its computed blocks
+        are kept (read back for the summary and the curves' seeds), the others computed.
     progress : callable (stage, done, total), optional
         Stages ``"poses"`` (outputs) and ``"curves"`` (seed points).
 
@@ -208,8 +237,17 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     -------
     xarray.Dataset
         In memory.
+
+    Raises
+    ------
+    InputError
+        `out` not a file in an existing directory; with `resume`, no such file.
+    ResumeError
+        With `resume`, a file made with another mechanism or other arguments.
     """
     if out is None:
+        if resume:
+            raise InputError("resume needs the file of the interrupted run", "resume")
         with tempfile.TemporaryDirectory() as tmp:
             return run_workspace(mech, spec, os.path.join(tmp, "workspace.nc"), curves=curves,
                                  rows_per_block=rows_per_block, progress=progress)
@@ -219,54 +257,92 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     ev = Evaluator.of(mech, spec)
     lay = workspace_layout(mech, ev, spec)
     n_rad, n_az, n_modes = spec.shape
-    rows = max(1, rows_per_block or BLOCK_OUTPUTS // max(1, n_az))
+    per_block = BLOCK_OUTPUTS if ev.closed_form else NUMERIC_BLOCK_OUTPUTS
+    rows = max(1, rows_per_block or per_block // max(1, n_az))
     blocks = [slice(lo, min(n_rad, lo + rows)) for lo in range(0, n_rad, rows)]
-    grid = WorkspaceFile.create(path, lay, rows)
+    grid = WorkspaceFile.resume(path, lay, rows) if resume else WorkspaceFile.create(path, lay, rows)
     assert isinstance(grid, WorkspaceFile)
-    sums = _Sums(n_modes)
+    radial = np.radians(spec.radial.degrees)
+    azimuth = np.radians(spec.azimuth.degrees)
+    weights = np.abs(np.sin(radial)) if ev.plan.kind == "orientation" else np.cos(radial)
+    sums = _Sums(n_modes, spec.condition_limit, lambda block: _distance(ev, radial[block], azimuth))
     seeds: list[Seed] = []
     candidates: list[Any] = []
-    radial = np.radians(spec.radial.degrees)
-    weights = np.abs(np.sin(radial)) if ev.plan.kind == "orientation" else np.cos(radial)
+    trace = curves and ev.closed_form
     try:
+        done = grid.computed_rows(blocks)
         previous = None
         for k, block in enumerate(blocks):
-            values, seed_data = compute_rows(ev, spec, block)
-            grid.write(block, values)
-            sums.add(values, weights[block])
-            if curves:
-                seeds += edge_seeds(spec, block, seed_data, previous)
-                candidates += self_motion_candidates(spec, block, seed_data)
-            previous = seed_data
+            if done[k]:
+                values = grid.read(["reachable", "type", "condition_number", "det_A"], block)
+                data = seed_data(ev, spec, block, values) if trace else None
+            else:
+                values, data = compute_rows(ev, spec, block)
+                grid.write(block, values)
+            sums.add(block, values, weights[block])
+            if trace:
+                assert data is not None
+                seeds += edge_seeds(spec, block, data, previous)
+                candidates += self_motion_candidates(spec, block, data)
+            previous = data
             if progress is not None:
                 progress("poses", min(n_rad, block.stop) * n_az, n_rad * n_az)
         traced = trace_all(ev, spec, seeds, None if progress is None else (lambda d, t: progress("curves", d, t))) \
-            if curves else []
-        points = self_motion_points(ev, spec, candidates, spec.tol) if curves else []
-        free = [math.degrees(r) for r in largest_free_radius(ev, spec, traced, points)]
+            if trace else []
+        points = self_motion_points(ev, spec, candidates, spec.tol) if trace else []
+        if ev.closed_form:
+            free = [math.degrees(r) for r in largest_free_radius(ev, spec, traced, points)]
+            cap = spec.radial.stop if ev.plan.kind == "orientation" else 180.0
+        else:
+            cap = _grid_extent(ev, spec)
+            free = [math.degrees(min(r, math.radians(cap))) for r in sums.nearest_bad]
     except BaseException:
         grid.close(complete=False)
         raise
-    groups = {"mode": _mode_vars(ev, spec, sums, free), "curve_point": _curve_vars(ev, spec, traced),
+    bound = [f >= cap - 1e-9 for f in free]
+    groups = {"mode": _mode_vars(ev, spec, sums, free, bound), "curve_point": _curve_vars(ev, spec, traced),
               "singular_point": _point_vars(spec, points)}
-    grid.finish_workspace(groups, {"complete": 1, "curve_method": "continuation" if curves else "none"})
+    grid.finish_workspace(groups, {"complete": 1, "curve_method": "continuation" if trace else "none",
+                                   "free_method": "rays" if ev.closed_form else "grid",
+                                   "condition_limit": spec.condition_limit, "method": spec.method})
     from ..sweeps.dataset import open_dataset
 
     return open_dataset(path)
 
 
-def _mode_vars(ev: Evaluator, spec: WorkspaceSpec, sums: _Sums, free: list[float]) -> dict[str, Any]:
-    kinds = [leg.kind for leg in ev.plan.legs]
+def _distance(ev: Evaluator, radial: FloatArray, azimuth: FloatArray) -> FloatArray:
+    """Each sample's distance from home (r, n_az), radians: its tilt, or a point's arc from
+    its file position (cos d = cos el cos az)."""
+    if ev.plan.kind == "orientation":
+        return np.broadcast_to(np.abs(radial)[:, None], (len(radial), len(azimuth)))
+    return np.asarray(np.arccos(np.clip(np.cos(radial)[:, None] * np.cos(azimuth)[None, :], -1.0, 1.0)))
+
+
+def _grid_extent(ev: Evaluator, spec: WorkspaceSpec) -> float:
+    """The largest radius about home the grid covers, degrees (a point output: the disc
+    |az|, |el| <= r lies in the grid's ranges; 0 where home is outside)."""
+    if ev.plan.kind == "orientation":
+        return float(spec.radial.stop)
+    lo_e, hi_e, lo_a, hi_a = spec.radial.start, spec.radial.stop, spec.azimuth.start, spec.azimuth.stop
+    return max(0.0, min(-lo_e, hi_e, -lo_a, hi_a))
+
+
+def _mode_vars(ev: Evaluator, spec: WorkspaceSpec, sums: _Sums, free: list[float],
+               bound: list[bool]) -> dict[str, Any]:
+    kinds = ["numeric" if solved_numerically(leg, spec.method) else leg.kind for leg in ev.plan.legs]
     total = max(1, sums.samples)
     free_name = "largest_free_tilt" if ev.plan.kind == "orientation" else "largest_free_radius"
     out: dict[str, Any] = {
         "mode_label": (np.array([branch_label(m, kinds) for m in spec.modes], dtype=object), {
             "long_name": "the working mode's branch, one sign per leg"}),
         "reachable_fraction": (sums.reachable / total, {"long_name": "samples reachable in the mode / samples"}),
-        "singular_fraction": (sums.singular / total, {
-            "long_name": "samples of a singular type (rank truth) in the mode / samples"}),
+        "ill_conditioned_fraction": (sums.ill_fraction(), {
+            "long_name": f"area of the mode's reachable region with condition number above {spec.condition_limit:g} "
+                         "/ its reachable area"}),
         free_name: (np.asarray(free, dtype=float), {
             "units": "deg", "long_name": "largest radius about home with every output reachable and non-singular"}),
+        f"{free_name}_lower_bound": (np.asarray(bound, dtype=np.int8), {
+            "long_name": f"1: nothing bounds {free_name} within the grid, so it is the grid's extent, a lower bound"}),
         "gci": (sums.gci(), {"long_name": "global conditioning index: mean of 1/kappa over the reachable workspace, "
                                           "area-weighted (Gosselin-Angeles)"}),
         "condition_min": (np.where(np.isfinite(sums.kappa_min), sums.kappa_min, np.nan), {
@@ -320,9 +396,11 @@ def summarize_workspace(ds: Any) -> dict[str, Any]:
     -------
     dict
         ``output``, ``torsion`` (an output link), ``samples`` (outputs of the grid),
-        ``computed``, ``complete``, ``modes`` (list: ``label``, ``branch``, ``home``,
-        ``reachable_fraction``, ``singular_fraction``, ``largest_free_tilt`` or
-        ``largest_free_radius`` (degrees), ``gci``, ``condition_min``, ``curves`` {I, II}),
+        ``computed``, ``complete``, ``condition_limit``, ``modes`` (list: ``label``,
+        ``branch``, ``home``, ``reachable_fraction``, ``ill_conditioned_fraction``,
+        ``largest_free_tilt`` or ``largest_free_radius`` (degrees) and
+        ``largest_free_tilt_lower_bound`` (or ``largest_free_radius_lower_bound``),
+        ``gci``, ``condition_min``, ``curves`` {I, II}),
         ``singular_points`` (list: ``leg``, ``sign``, the coordinates, ``type``).
     """
     kind = str(ds.attrs.get("output", "orientation"))
@@ -338,6 +416,8 @@ def summarize_workspace(ds: Any) -> dict[str, Any]:
         "samples": int(ds.sizes[radial] * ds.sizes["azimuth"]),
         "computed": int(np.asarray(ds["computed"].values).all(axis=-1).sum()),
         "complete": bool(int(ds.attrs.get("complete", 0))),
+        "condition_limit": float(ds.attrs.get("condition_limit", json.loads(ds.attrs["spec"]).get("condition_limit",
+                                                                                                  10.0))),
     }
     if kind == "orientation":
         out["torsion"] = float(ds.attrs.get("torsion", 0.0))
@@ -360,8 +440,10 @@ def summarize_workspace(ds: Any) -> dict[str, Any]:
             "branch": branch,
             "home": k == home,
             "reachable_fraction": num("reachable_fraction", k),
-            "singular_fraction": num("singular_fraction", k),
+            "ill_conditioned_fraction": num("ill_conditioned_fraction", k),
             free_name: num(free_name, k),
+            f"{free_name}_lower_bound": bool(int(ds[f"{free_name}_lower_bound"].values[k]))
+            if f"{free_name}_lower_bound" in ds else None,
             "gci": num("gci", k),
             "condition_min": num("condition_min", k),
             "curves": counts,

@@ -2,10 +2,19 @@
 
 The grid is tilt x azimuth at one torsion for an output link (R = Q Rz(phi) Ry(theta)
 Rz(sigma - phi) Q^T), elevation x azimuth for a point output. For a block of rows every
-leg is solved at once (:func:`~spherikin.workspace.legs.dyad_solutions` on arrays), every
-working mode's pose is assembled, and the poses of all modes are analysed together
+leg is solved at once: a dyad by :func:`~spherikin.workspace.legs.dyad_solutions` on
+arrays, any other leg (or every leg, ``method="numeric"``) by the numeric solve of
+``spherikin ik`` batched over the block's outputs
+(:func:`~spherikin.workspace.numeric.solve_batch`); every working mode's pose is
+assembled, and the poses of all modes are analysed together
 (:func:`spherikin.backends.analyze_poses`), their output Jacobians and det A, det B
 computed in batches.
+
+A numeric leg's labels are its solutions' numbers at each output (1, 2, ... in the order of
+their angles, as ``spherikin ik`` numbers them); the grid's modes take the labels 1 to K,
+K the most solutions the leg has at the probe outputs (the file's output and up to 25
+outputs spread over the grid, :func:`numeric_counts`). At an output where the leg has
+fewer, the modes of the missing labels are not reachable there.
 """
 
 from __future__ import annotations
@@ -28,9 +37,10 @@ from ..spec import mechanism_as_dict
 from ..sweeps.grid import Axis
 from ..tolerances import TOL
 from .coords import OutputFrame, direction_point, output_frame, tt_matrix
-from .ik import RIGID_TOL, branch_label, parse_branch
+from .ik import METHODS, RIGID_TOL, branch_label, parse_branch
 from .jacobian import condition_numbers, leg_matrices, output_jacobian
-from .legs import LegPlan, dyad_solutions, leg_plan, rigid_residual, tip_axes
+from .legs import Leg, LegPlan, dyad_solutions, leg_plan, rigid_residual, tip_axes
+from .numeric import solve_batch
 
 FloatArray = NDArray[np.float64]
 
@@ -64,6 +74,9 @@ class WorkspaceSpec:
     modes: tuple[tuple[int, ...], ...]
     tol: float = TOL
     axis: tuple[float, float, float] | None = None
+    method: str = "auto"
+    condition_limit: float = 10.0
+    home: tuple[int, ...] | None = None
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -74,7 +87,8 @@ class WorkspaceSpec:
             "mechanism": mechanism_as_dict(mech),
             "axes": [[a.name, a.start, a.stop, a.step] for a in (self.radial, self.azimuth)],
             "torsion": self.torsion, "modes": [list(m) for m in self.modes], "tol": self.tol,
-            "axis": None if self.axis is None else list(self.axis),
+            "axis": None if self.axis is None else list(self.axis), "method": self.method,
+            "condition_limit": self.condition_limit, "home": None if self.home is None else list(self.home),
         }, sort_keys=True)
 
 
@@ -90,14 +104,58 @@ def _axis(name: str, r: Sequence[float], lo: float, hi: float) -> Axis:
     return Axis(name, start, stop, step)
 
 
-def all_modes(plan: LegPlan) -> tuple[tuple[int, ...], ...]:
-    """Every branch of a mechanism of dyad and rigid legs, +1 before -1, the first leg slowest."""
-    return tuple(itertools.product(*(leg.labels for leg in plan.legs)))
+def solved_numerically(leg: Leg, method: str) -> bool:
+    """Whether the grid solves `leg` numerically (a numeric leg, or every leg with "numeric")."""
+    return leg.kind == "numeric" or method == "numeric"
+
+
+def all_modes(plan: LegPlan, counts: Sequence[int] | None = None) -> tuple[tuple[int, ...], ...]:
+    """Every branch, +1 before -1 (a numeric leg: 1 to its count), the first leg slowest.
+
+    `counts` gives per leg the number of labels of a leg solved numerically (0: its own labels)."""
+    counts = counts or [0] * len(plan.legs)
+    return tuple(itertools.product(*(tuple(range(1, c + 1)) if c else leg.labels for leg, c in zip(plan.legs, counts))))
+
+
+def numeric_counts(mech: Mechanism, plan: LegPlan, frame: OutputFrame, radial: Axis, azimuth: Axis,
+                   torsion: float, method: str) -> tuple[list[int], tuple[int, ...] | None]:
+    """Per leg, the most solutions of a leg solved numerically at the probe outputs (0 for
+    the others): the file's output and 5 x 5 outputs spread over the grid; and the file's
+    working mode (per leg its label at the file's output; None where a label is not found)."""
+    file_mode = [leg.file_branch if leg.kind == "dyad" else 0 for leg in plan.legs]
+    if not any(solved_numerically(leg, method) for leg in plan.legs):
+        return [0] * len(plan.legs), tuple(file_mode)
+    pick_r = np.unique(np.linspace(0, len(radial.degrees) - 1, 5).round().astype(int))
+    pick_a = np.unique(np.linspace(0, len(azimuth.degrees) - 1, 5).round().astype(int))
+    r = np.radians(radial.degrees[pick_r])[:, None]
+    a = np.radians(azimuth.degrees[pick_a])[None, :]
+    r, a = (x.ravel() for x in np.broadcast_arrays(r, a))
+    if plan.kind == "point":
+        rotation, point = None, np.concatenate([frame.basis[:, 0][None], direction_point(frame, a, r)])
+    else:
+        rotation = np.concatenate([np.eye(3)[None], tt_matrix(frame, a, r, np.full(r.shape, math.radians(torsion)))])
+        point = None
+    counts = []
+    home: list[int] | None = file_mode
+    for k, leg in enumerate(plan.legs):
+        if not solved_numerically(leg, method):
+            counts.append(0)
+            continue
+        sols = solve_batch(mech, plan, leg, rotation, point)
+        counts.append(max(1, max(len(s) for s in sols)))
+        own = [i for i, ax in enumerate(sols[0], start=1)
+               if np.nanmax(np.abs(ax[list(leg.joints)] - mech.axes[list(leg.joints)])) < 1e-7]
+        if home is not None and own:
+            home[k] = own[0]
+        else:
+            home = None
+    return counts, None if home is None else tuple(home)
 
 
 def workspace_spec(mech: Mechanism, *, tilt: Sequence[float] | None = None, azimuth: Sequence[float] | None = None,
                    torsion: float | None = None, elevation: Sequence[float] | None = None, mode: str | None = None,
-                   tol: float = TOL, axis: Sequence[float] | None = None) -> WorkspaceSpec:
+                   tol: float = TOL, axis: Sequence[float] | None = None, method: str = "auto",
+                   condition_limit: float = 10.0) -> WorkspaceSpec:
     """Check the arguments of a workspace grid (degrees) and make its spec.
 
     Parameters
@@ -112,18 +170,24 @@ def workspace_spec(mech: Mechanism, *, tilt: Sequence[float] | None = None, azim
         A point output: the elevation, within [-90, 90] (default -90:90:1).
     mode : str, optional
         One working mode (``+-+``, ``+1,-1,+1``); default every one.
+    method : {"auto", "numeric"}
+        "auto": dyads and rigid legs in closed form, the others numerically; "numeric":
+        every leg numerically (as ``spherikin ik --numeric``).
+    condition_limit : float
+        The condition number above which an output counts as ill-conditioned (the summary's
+        ``ill_conditioned_fraction``), > 1.
 
     Raises
     ------
     InputError
         Arguments that do not fit the output, ranges out of bounds, an unknown mode, too
-        many samples, or legs that need the numerical solution.
+        many samples.
     """
+    if method not in METHODS:
+        raise InputError(f"expected one of {', '.join(METHODS)}", "method", value=method)
+    if not (math.isfinite(condition_limit) and condition_limit > 1.0):
+        raise InputError("expected a finite number above 1", "condition_limit", value=condition_limit)
     plan = leg_plan(mech)
-    numeric = [leg for leg in plan.legs if leg.kind == "numeric"]
-    if numeric:
-        raise InputError(f"the workspace grid solves legs in closed form (dyads, rigid legs); "
-                         f"{numeric[0].describe(mech)} is not one: solve single orientations with `spherikin ik`")
     az = _axis("azimuth", azimuth if azimuth is not None else (-180.0, 180.0, 2.0), -1e6, 1e6)
     if plan.kind == "point":
         if tilt is not None or torsion is not None:
@@ -139,18 +203,20 @@ def workspace_spec(mech: Mechanism, *, tilt: Sequence[float] | None = None, azim
         sigma = 0.0 if torsion is None else float(torsion)
         if not math.isfinite(sigma):
             raise InputError("expected a finite number of degrees", "torsion", value=torsion)
-    modes = all_modes(plan)
+    given = None
+    if axis is not None:
+        output_frame(mech, axis)  # checks it
+        given = tuple(float(c) for c in axis)
+    counts, home = numeric_counts(mech, plan, output_frame(mech, given), radial, az, sigma, method)
+    modes = all_modes(plan, counts)
     if mode is not None:
         chosen = parse_branch(mode, len(plan.legs))
         if chosen not in modes:
             raise InputError(f"not a working mode; the modes are {', '.join(branch_label(m) for m in modes)}",
                              "mode", value=mode)
         modes = (chosen,)
-    given = None
-    if axis is not None:
-        output_frame(mech, axis)  # checks it
-        given = tuple(float(c) for c in axis)
-    spec = WorkspaceSpec(radial, az, sigma, modes, float(tol), given)  # type: ignore[arg-type]
+    spec = WorkspaceSpec(radial, az, sigma, modes, float(tol), given, method,  # type: ignore[arg-type]
+                         float(condition_limit), home)
     if math.prod(spec.shape) > MAX_SAMPLES:
         raise InputError(f"{math.prod(spec.shape)} samples (outputs x modes) is more than {MAX_SAMPLES}; use "
                          "larger steps or one --mode", "tilt" if plan.kind == "orientation" else "elevation")
@@ -170,10 +236,16 @@ class Evaluator:
     plan: LegPlan
     frame: OutputFrame
     torsion: float  # radians
+    method: str = "auto"
 
     @classmethod
     def of(cls, mech: Mechanism, spec: WorkspaceSpec) -> Evaluator:
-        return cls(mech, leg_plan(mech), output_frame(mech, spec.axis), math.radians(spec.torsion))
+        return cls(mech, leg_plan(mech), output_frame(mech, spec.axis), math.radians(spec.torsion), spec.method)
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether every leg is solved in closed form (the curves and the free region need it)."""
+        return not any(solved_numerically(leg, self.method) for leg in self.plan.legs)
 
     def targets(self, radial: FloatArray, azimuth: FloatArray) -> tuple[FloatArray | None, FloatArray | None]:
         """R (..., 3, 3) or p (..., 3) at chart coordinates (radians, broadcast)."""
@@ -184,13 +256,26 @@ class Evaluator:
 
     def legs(self, rotation: FloatArray | None,
              point: FloatArray | None) -> tuple[FloatArray, list[Any], NDArray[np.bool_]]:
-        """The base axes (..., J, 3), per leg (plus, minus, discriminant) (dyads) or the
-        residual (rigid), and whether the legs reach (..., bool; direct joints included)."""
+        """The base axes (..., J, 3), per leg (plus, minus, discriminant) (dyads), the
+        residual (rigid) or the solutions (numeric: an object array (...) of lists of axes),
+        and whether the legs reach (..., bool; direct joints included; a numeric leg: with
+        at least one solution)."""
         base = tip_axes(self.mech, self.plan, rotation, point)
         ok = np.ones(base.shape[:-2], dtype=bool)
         sols: list[Any] = []
         for leg in self.plan.legs:
-            if leg.kind == "dyad":
+            if solved_numerically(leg, self.method):
+                shape = base.shape[:-2]
+                flat_r = None if rotation is None else np.broadcast_to(rotation, (*shape, 3, 3)).reshape(-1, 3, 3)
+                flat_p = None if point is None else np.broadcast_to(point, (*shape, 3)).reshape(-1, 3)
+                found = solve_batch(self.mech, self.plan, leg, flat_r, flat_p)
+                table = np.empty(len(found), dtype=object)
+                for i, f in enumerate(found):
+                    table[i] = f
+                table = table.reshape(shape)
+                ok &= np.vectorize(len, otypes=[int])(table) > 0 if table.size else np.zeros(shape, dtype=bool)
+                sols.append(table)
+            elif leg.kind == "dyad":
                 plus, minus, disc = dyad_solutions(leg, base)
                 ok &= np.isfinite(plus[..., 0])
                 sols.append((plus, minus, disc))
@@ -210,20 +295,30 @@ class Evaluator:
         out = np.repeat(base[..., None, :, :], len(modes), axis=-3)
         for k, branch in enumerate(modes):
             for leg, sol, label in zip(self.plan.legs, sols, branch):
-                if leg.kind == "dyad":
+                if solved_numerically(leg, self.method):
+                    for idx in np.ndindex(sol.shape):
+                        found = sol[idx]
+                        if len(found) >= label:
+                            take = np.all(np.isfinite(found[label - 1]), axis=-1)
+                            out[(*idx, k)][take] = found[label - 1][take]
+                        else:
+                            out[(*idx, k)] = np.nan
+                elif leg.kind == "dyad":
                     out[..., k, leg.middle, :] = sol[0] if label == 1 else sol[1]
         out[~ok] = np.nan
         return out
 
     def alignments(self, base: FloatArray) -> FloatArray:
         """Per dyad leg a . t (..., L): +-1 where its tip axis meets its base axis (NaN for a rigid leg)."""
-        cols = [np.sum(base[..., leg.base, :] * base[..., leg.tip, :], axis=-1) if leg.kind == "dyad"
+        cols = [np.sum(base[..., leg.base, :] * base[..., leg.tip, :], axis=-1)
+                if leg.kind == "dyad" and not solved_numerically(leg, self.method)
                 else np.full(base.shape[:-2], np.nan) for leg in self.plan.legs]
         return np.stack(cols, axis=-1)
 
     def discriminants(self, sols: list[Any]) -> FloatArray:
         """Per dyad leg its discriminant (..., L); NaN for a rigid leg."""
-        cols = [sol[2] if leg.kind == "dyad" else np.full(np.shape(sol), np.nan) for leg, sol in zip(self.plan.legs, sols)]
+        cols = [sol[2] if leg.kind == "dyad" and not solved_numerically(leg, self.method)
+                else np.full(np.shape(sol), np.nan) for leg, sol in zip(self.plan.legs, sols)]
         return np.stack(cols, axis=-1)
 
 
@@ -273,3 +368,15 @@ def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice) -> tuple[dict[
     seeds = {"det_A": values["det_A"], "discriminant": ev.discriminants(sols), "reachable": values["reachable"],
              "alignment": ev.alignments(base)}
     return values, seeds
+
+
+def seed_data(ev: Evaluator, spec: WorkspaceSpec, rows: slice, values: dict[str, NDArray[Any]]) -> dict[str, FloatArray]:
+    """The ``seeds`` of :func:`compute_rows` for rows already computed (`values` read back
+    from the file: ``det_A``, ``reachable``); the legs' discriminants and alignments are
+    computed again (closed forms only, no analysis)."""
+    radial = np.radians(spec.radial.degrees[rows])
+    azimuth = np.radians(spec.azimuth.degrees)
+    rotation, point = ev.targets(radial[:, None], azimuth[None, :])
+    base, sols, _ok = ev.legs(rotation, point)
+    return {"det_A": values["det_A"], "discriminant": ev.discriminants(sols),
+            "reachable": np.asarray(values["reachable"], dtype=bool), "alignment": ev.alignments(base)}

@@ -36,10 +36,10 @@ from .legs import (
     closure_reason,
     dyad_solutions,
     leg_plan,
-    numeric_solutions,
     rigid_residual,
     tip_axes,
 )
+from .numeric import numeric_solutions
 
 FloatArray = NDArray[np.float64]
 

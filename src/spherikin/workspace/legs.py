@@ -12,9 +12,9 @@ the frame fixes those of the joints on the frame. What is left of a leg is solve
   one or two points; the leg's **branch** is the sign of det[a, t, m] (+1 or -1);
 * a **rigid** leg: one link joining the base joint a and the tip t; it closes where the
   arc (a, t) keeps its file value;
-* otherwise the leg is solved **numerically**: its tree joint angles (a spanning tree from
-  the frame and the output link) by Levenberg-Marquardt from many starts
-  (:func:`scipy.optimize.least_squares`), its solutions numbered 1, 2, ... in the order of
+* otherwise the leg is solved **numerically** (:mod:`spherikin.workspace.numeric`): its
+  tree joint angles (a spanning tree from the frame and the output link) by
+  Levenberg-Marquardt from many starts, its solutions numbered 1, 2, ... in the order of
   their angles.
 
 Nothing here depends on a mechanism's name: the legs are read from its links and joints.
@@ -30,17 +30,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from ..geometry import arc_length, circle_intersection, rotation_matrix
+from ..geometry import arc_length, circle_intersection
 from ..model import Mechanism
 
 FloatArray = NDArray[np.float64]
 
 #: Discriminants down to -TOUCH count as touching circles (a folded or stretched dyad).
 TOUCH = 1e-12
-#: A numeric leg's solution is kept where its residual is below this.
-RESIDUAL_TOL = 1e-11
-#: Numeric solutions whose axes differ by less than this are one.
-SAME_TOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -262,121 +258,3 @@ def closure_reason(mech: Mechanism, leg: Leg, axes: FloatArray) -> str:
     lo, hi = abs(p - d), min(p + d, 360.0 - p - d)
     return (f"{nt} would be {span:.6g} degrees from {na}, but the arcs {na}-{nm} ({p:.6g}) and {nm}-{nt} "
             f"({d:.6g}) span only {lo:.6g} to {hi:.6g} degrees")
-
-
-# ---------------------------------------------------------------------- numeric legs
-@dataclass(frozen=True)
-class _Tree:
-    """A numeric leg's unknowns: tree joints (joint, parent link, child link, sign), parents
-    first, and its closure constraints (chord joints)."""
-
-    order: tuple[tuple[int, str, str, float], ...]
-    chords: tuple[int, ...]
-
-
-def _tree(mech: Mechanism, leg: Leg, kind: str) -> _Tree:
-    known = {mech.frame} | ({mech.output.link} if kind == "orientation" else set())
-    reached = set(known)
-    order: list[tuple[int, str, str, float]] = []
-    used: set[int] = set()
-    grew = True
-    while grew:
-        grew = False
-        for j in leg.joints:
-            if j in used:
-                continue
-            l0, l1 = mech.joints[j].links
-            if l0 in reached and l1 not in reached and l1 in leg.links:
-                order.append((j, l0, l1, 1.0))
-            elif l1 in reached and l0 not in reached and l0 in leg.links:
-                order.append((j, l1, l0, -1.0))
-            else:
-                continue
-            used.add(j)
-            reached.add(order[-1][2])
-            grew = True
-    return _Tree(tuple(order), tuple(j for j in leg.joints if j not in used))
-
-
-def numeric_solutions(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None,
-                      point: FloatArray | None, seed: int = 0) -> list[FloatArray]:
-    """Every pose of a numeric leg for one output: multi-start Levenberg-Marquardt.
-
-    Returns
-    -------
-    list of ndarray, shape (J, 3)
-        The axes of the leg's joints (the others NaN), ordered by their tree angles.
-
-    Raises
-    ------
-    InputError
-        Where the output does not fix the leg (its solutions form a
-        continuum).
-    """
-    from scipy.optimize import least_squares
-
-    tree = _tree(mech, leg, plan.kind)
-    axes0 = mech.axes
-    n = len(tree.order)
-    fixed = {mech.frame: np.eye(3)}
-    if rotation is not None:
-        fixed[mech.output.link] = rotation
-
-    def rotations(q: FloatArray) -> dict[str, FloatArray]:
-        rot = dict(fixed)
-        for k, (j, par, child, sign) in enumerate(tree.order):
-            rot[child] = rotation_matrix(rot[par] @ axes0[j], sign * q[k]) @ rot[par]
-        return rot
-
-    def residual(q: FloatArray) -> FloatArray:
-        rot = rotations(q)
-        res = []
-        for j in tree.chords:
-            u0 = axes0[j]
-            carried = [rot[name] @ u0 for name in mech.joints[j].links if name in rot]
-            if point is not None and j in plan.tips:
-                carried.append(point)
-            for other in carried[1:]:
-                res.append(carried[0] - other)
-        return np.concatenate(res) if res else np.zeros(0)
-
-    if n == 0:
-        r = residual(np.zeros(0))
-        return [_leg_axes(mech, leg, rotations(np.zeros(0)), point, plan)] if np.linalg.norm(r) <= 1e-9 else []
-    rng = np.random.default_rng(seed)
-    found: list[tuple[FloatArray, FloatArray]] = []
-    free: list[int] = []
-    quiet = 0
-    for _round in range(40):
-        starts = [np.zeros(n)] if _round == 0 else []
-        starts += list(rng.uniform(-math.pi, math.pi, size=(16, n)))
-        new = 0
-        for q0 in starts:
-            sol = least_squares(residual, q0, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400 * n)
-            if not np.linalg.norm(sol.fun) <= RESIDUAL_TOL:
-                continue
-            ax = _leg_axes(mech, leg, rotations(sol.x), point, plan)
-            if all(np.nanmax(np.abs(ax - other)) > SAME_TOL for other, _ in found):
-                found.append((ax, np.mod(sol.x + math.pi, 2 * math.pi) - math.pi))
-                free.append(n - int(np.linalg.matrix_rank(sol.jac, tol=1e-6)))
-                new += 1
-        quiet = quiet + 1 if new == 0 else 0
-        if quiet >= 3 or len(found) > 64:
-            break
-    if found and min(free) > 0:
-        raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free)} degree(s) of "
-                         "freedom")
-    found.sort(key=lambda item: tuple(np.round(item[1], 9)))
-    return [ax for ax, _ in found]
-
-
-def _leg_axes(mech: Mechanism, leg: Leg, rot: dict[str, FloatArray], point: FloatArray | None,
-              plan: LegPlan) -> FloatArray:
-    out = np.full((len(mech.joints), 3), np.nan)
-    for j in leg.joints:
-        if point is not None and j in plan.tips:
-            out[j] = point
-            continue
-        name = next(n for n in mech.joints[j].links if n in rot)
-        out[j] = rot[name] @ mech.axes[j]
-    return out
