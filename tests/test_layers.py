@@ -28,7 +28,7 @@ LAYERS: dict[str, int] = {
     "backends": 7,
     "analysis": 8,
     "sweeps": 9, "workspace": 9, "certify": 9,
-    "designs": 10, "design_space": 10, "design_dims": 10, "design_opt": 10,
+    "designs": 10, "design_range": 10, "design_space": 10, "design_dims": 10, "design_opt": 10,
     "plot": 11,
     "cli": 12, "serve": 12,
     "api": 13,

@@ -45,7 +45,7 @@ import inspect
 import json
 import math
 import os
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -67,7 +67,7 @@ from .design_space import (
 from .errors import InputError, SpherikinError
 from .model import Mechanism
 from .spec import mechanism_from_dict
-from .sweeps import Axis, Poser, runner
+from .sweeps import Axis, Poser
 from .tolerances import TOL
 
 #: A full turn, degrees: ``full_turn`` needs ``widest_free_ii`` within this of 360.
@@ -88,6 +88,9 @@ class FamilySpec:
     inputs : tuple of Axis
         The range swept per design and input (offsets from the file pose; contains 0).
     tol : float
+    certify : float or None
+        With a value (degrees, the smallest box of the paving), each input's swept
+        range is also certified (:func:`spherikin.designs.certified_widest`).
     """
 
     family: str
@@ -95,21 +98,26 @@ class FamilySpec:
     fixed: Mapping[str, float]
     inputs: tuple[Axis, ...]
     tol: float = TOL
+    certify: float | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
         return tuple(len(a.degrees) for a in self.dims)
 
     def as_json(self) -> str:
-        return json.dumps({"family": self.family, "dim": [[a.name, a.start, a.stop, a.step] for a in self.dims],
-                           "fixed": dict(self.fixed), "inputs": [[a.name, a.start, a.stop, a.step] for a in self.inputs],
-                           "tol": self.tol}, sort_keys=True)
+        data: dict[str, Any] = {
+            "family": self.family, "dim": [[a.name, a.start, a.stop, a.step] for a in self.dims],
+            "fixed": dict(self.fixed), "inputs": [[a.name, a.start, a.stop, a.step] for a in self.inputs],
+            "tol": self.tol}
+        if self.certify is not None:
+            data["certify"] = self.certify
+        return json.dumps(data, sort_keys=True)
 
     @staticmethod
     def from_json(text: str) -> FamilySpec:
         d = json.loads(text)
         return FamilySpec(d["family"], tuple(Axis(*a) for a in d["dim"]), dict(d["fixed"]),
-                          tuple(Axis(*a) for a in d["inputs"]), float(d["tol"]))
+                          tuple(Axis(*a) for a in d["inputs"]), float(d["tol"]), d.get("certify"))
 
     def point(self, flat: int) -> tuple[float, ...]:
         where = np.unravel_index(int(flat), self.shape)
@@ -236,7 +244,12 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
                 turn = a.stop - a.start >= 360.0 - 1e-9
                 row[f"widest_free_{a.name}"] = r["widest_free"]
                 row[f"widest_free_ii_{a.name}"] = r["widest_free_ii"]
-                row[f"full_turn_{a.name}"] = bool(turn and r["widest_free_ii"] >= 360.0 - FULL_TURN_TOL)
+                # one type II pose in a turn leaves an open interval of 360 degrees: none may be located
+                row[f"full_turn_{a.name}"] = bool(turn and r["widest_free_ii"] >= 360.0 - FULL_TURN_TOL
+                                                  and r["singular_ii_count"] == 0)
+                if spec.certify is not None:
+                    for k, v in designs.certified_widest(mech, a, spec.certify).items():
+                        row[f"{k}_{a.name}"] = v
                 vec = np.zeros((len(a.radians), len(mech.inputs)))
                 vec[:, mech.inputs.index(a.name)] = a.radians
                 poses.append(Poser(mech).poses(vec)[0])
@@ -244,8 +257,11 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
         row["inverse_condition"] = inverse_condition(mech)
         g = four_bar_grashof(mech)
         row["grashof_class"] = "" if g is None else g.kind
-        if g is not None and g.kind == "change point":  # its folded pose, where the branches meet, is singular:
-            for a in spec.inputs:                          # a sampled sweep need not see the measure touch zero
+        if g is not None and g.kind == "change point":
+            # s + l = p + q: at the input angle 0 or 180 (relative to the link before it)
+            # the four axes lie on one great circle, a type III pose where the branches meet;
+            # a full turn passes it, though a sampled sweep need not see the measure touch zero
+            for a in spec.inputs:
                 row[f"full_turn_{a.name}"] = False
     except SpherikinError:
         return {"valid": False}
@@ -286,7 +302,7 @@ def probe(spec: FamilySpec, limit: int = 2000) -> Mechanism:
 
 def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = None,
                 inputs: Mapping[str, tuple[float, float, float]] | None = None, tol: float = TOL,
-                step: float = 2.0) -> tuple[FamilySpec, Mechanism]:
+                step: float = 2.0, certify: float | None = None) -> tuple[FamilySpec, Mechanism]:
     """A :class:`FamilySpec` from the command line's texts, and a mechanism of it.
 
     Parameters
@@ -297,6 +313,14 @@ def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = 
         ``NAME=DEG``.
     inputs : mapping name -> (start, stop, step), degrees
         The range swept per design (default -180:180 in `step`).
+    certify : float, optional
+        Certify each range too, boxes down to this width (degrees).
+
+    Raises
+    ------
+    InputError
+        Arguments ``"family"``, ``"dim"``, ``"set"``, ``"inputs"``, ``"certify"`` (a family
+        that cannot be certified: one without a closed form).
     """
     fam = family_name(family)
     if fam is None:
@@ -320,7 +344,9 @@ def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = 
             raise InputError(f"not an input joint; inputs are {', '.join(mech.inputs)}", "inputs", key=n)
         if not a.start <= 0.0 <= a.stop:
             raise InputError("the range must contain 0 (the design's file pose)", "inputs", key=n)
-    spec = FamilySpec(fam, grid, held, designs.default_inputs(mech, given, step), tol)
+    if certify is not None:
+        certify = designs.check_certify(mech, certify)
+    spec = FamilySpec(fam, grid, held, designs.default_inputs(mech, given, step), tol, certify)
     return spec, mech
 
 
@@ -372,6 +398,8 @@ def empty_dataset(spec: FamilySpec, mech: Mechanism) -> Any:
         for s in ("min", "mean", "max"):
             data[f"transmission_{j}_{s}"] = (dims, np.full(shape, np.nan), {
                 **deg, "long_name": f"{s} transmission angle at {j} over the swept range"})
+    if spec.certify is not None:
+        data.update(designs.certified_variables(dims, per_input))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({
         "title": f"spherikin design of the {spec.family} family", "kind": "design", "family": spec.family,
@@ -379,6 +407,8 @@ def empty_dataset(spec: FamilySpec, mech: Mechanism) -> Any:
         "fixed": json.dumps(dict(spec.fixed), sort_keys=True), "tol": spec.tol, "spec": spec.as_json(),
         "complete": 0,
     })
+    if spec.certify is not None:
+        ds.attrs["certify_min_width"] = spec.certify
     return ds
 
 
@@ -391,8 +421,9 @@ def store(ds: Any, spec: FamilySpec, flat: int, row: Mapping[str, Any]) -> None:
         return
     ds["grashof_class"].values[where] = row["grashof_class"]
     for i, a in enumerate(spec.inputs):
-        for f in ("full_turn", "widest_free_ii", "widest_free"):
-            ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
+        for f in ("full_turn", "widest_free_ii", "widest_free", *designs.CERTIFIED_FIELDS):
+            if f in ds:
+                ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
     for k, v in row["pose"].items():
         if f"pose_{k}" in ds:
             ds[f"pose_{k}"].values[where] = v
@@ -421,57 +452,22 @@ def run_family_design(
     -------
     xarray.Dataset
     """
-    if out is not None:
-        runner.check_out(out)
     text = spec.as_json()
-    ds = runner.start(out, text, lambda: empty_dataset(spec, mech), resume)
-    size = max(1, chunk)
-    todo = [int(i) for i in np.nonzero(~ds["computed"].values.reshape(-1))[0]]
-    chunks = [todo[s:s + size] for s in range(0, len(todo), size)]
 
-    def task(k: int) -> list[list[float]]:
-        return [list(spec.point(i)) for i in chunks[k]]
-
-    def compute(ks: Sequence[int]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-        if scheduler == "inline":
-            for k in ks:
-                yield k, evaluate_points(text, task(k))
-        elif ks:
-            yield from _on_cluster(scheduler, text, {k: task(k) for k in ks})
-
-    def keep(ds: Any, k: int, rows: list[dict[str, Any]]) -> None:
-        for flat, row in zip(chunks[k], rows):
+    def keep(ds: Any, flats: Sequence[int], rows: list[dict[str, Any]]) -> None:
+        for flat, row in zip(flats, rows):
             store(ds, spec, flat, row)
 
-    def finish(ds: Any) -> Any:
-        ds.attrs["complete"] = int(bool(ds["computed"].values.all()))
-        return ds
-
-    return runner.run_chunks(ds, out, range(len(chunks)), compute, keep, total=int(np.prod(spec.shape)),
-                             progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish,
-                             size=lambda k: len(chunks[k]))
-
-
-def _on_cluster(scheduler: Any, text: str,
-                chunks: Mapping[int, list[list[float]]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-    from distributed import as_completed
-
-    client, close = runner.dask_client(scheduler)
-    futures: dict[Any, int] = {}
-    try:
-        futures = {client.submit(evaluate_points, text, c, pure=False): k for k, c in chunks.items()}
-        for fut in as_completed(list(futures)):
-            yield futures[fut], fut.result()
-    finally:
-        for f in futures:
-            if not f.done():
-                f.cancel()
-        close()
+    return designs.run_grid(out, text, lambda: empty_dataset(spec, mech), evaluate_points, (text,),
+                            lambda flats: [list(spec.point(i)) for i in flats], keep, scheduler=scheduler,
+                            chunk=chunk, resume=resume, progress=progress, checkpoint_seconds=checkpoint_seconds)
 
 
 def summarize(ds: Any) -> dict[str, Any]:
     """Counts, the designs of each Grashof class, and per input the best design by
-    ``widest_free_ii`` (with ``full_turns``) and overall by ``min_transmission``."""
+    ``widest_free_ii`` (with ``full_turns``; with certification also by
+    ``certified_widest_free_ii``, with ``certified_full_turns``) and overall by
+    ``min_transmission``."""
     dims = list(ds["computed"].dims)
     valid = ds["valid"].values
 
@@ -484,11 +480,14 @@ def summarize(ds: Any) -> dict[str, Any]:
     for c in sorted(set(ds["grashof_class"].values[valid].tolist()) - {""}):
         out["classes"][c] = int((ds["grashof_class"].values == c).sum())
     for i, n in enumerate(ds["input"].values.tolist()):
-        v = ds["widest_free_ii"].values[..., i]
         best: dict[str, Any] = {"full_turns": int(ds["full_turn"].values[..., i].sum())}
-        if np.isfinite(v).any():
-            w = np.unravel_index(int(np.nanargmax(v)), v.shape)
-            best["widest_free_ii"] = {"value": float(v[w]), "design": at(tuple(int(x) for x in w))}
+        for f in ("widest_free_ii", "certified_widest_free_ii"):
+            v = ds[f].values[..., i] if f in ds else np.array([np.nan])
+            if np.isfinite(v).any():
+                w = np.unravel_index(int(np.nanargmax(v)), v.shape)
+                best[f] = {"value": float(v[w]), "design": at(tuple(int(x) for x in w))}
+        if "certified_full_turn" in ds:
+            best["certified_full_turns"] = int(ds["certified_full_turn"].values[..., i].sum())
         out["best"][str(n)] = best
     m = ds["min_transmission"].values
     if np.isfinite(m).any():

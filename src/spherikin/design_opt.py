@@ -15,10 +15,21 @@ The objective is maximised:
 
 A constraint ``full_turn`` asks every input to turn 360 degrees with no type II pose.
 
-:func:`scipy.optimize.differential_evolution` minimises ``-objective`` for a feasible
-design; an infeasible one scores ``INFEASIBLE - objective`` and one that does not
-assemble ``INVALID`` (both above every feasible score), so that the search keeps to
-designs that assemble and meet the constraints. It runs vectorised (``updating =
+The widest intervals cannot exceed the swept range: every design whose inputs all turn
+through the whole range has the same ``widest_free_ii`` (360 for a full turn), and under
+``full_turn`` every feasible design does. Such a design's ties are broken by its
+``min_transmission`` (:func:`tie_break`: degrees, 0 to 90, the distance of the output
+link's transmission angles from a dead centre over the sweep; for a four-bar the angle at
+C between coupler and rocker, 0 or 180 exactly at a type II pose, so its margin from one):
+it scores the range *plus* that margin. The order is lexicographic, not a weighting: a
+design that reaches the range beats every one that does not, and among those the larger
+margin wins.
+
+:func:`scipy.optimize.differential_evolution` minimises ``-(objective + tie_break)`` for
+a feasible design (the tie break 0 where it does not apply); an infeasible one scores
+``INFEASIBLE - objective`` and one that does not assemble ``INVALID`` (both above every
+feasible score), so that the search keeps to designs that assemble and meet the
+constraints. It runs vectorised (``updating =
 "deferred"``, no polishing): each generation is one batch of designs, cut into chunks that
 are tasks of a dask.distributed cluster (``scheduler``: an address, a Client, None for a
 LocalCluster, ``"inline"`` for this process). With a fixed ``seed`` the result does not
@@ -36,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from . import design_dims as dd
+from . import designs
 from .errors import InputError
 from .sweeps import runner
 from .tolerances import TOL
@@ -122,13 +134,30 @@ def objective_value(prob: Problem, row: Mapping[str, Any]) -> tuple[float, bool]
     return v, feasible
 
 
+def tie_break(prob: Problem, row: Mapping[str, Any]) -> float:
+    """The tie break of a widest-interval objective (module docstring): the design's
+    ``min_transmission`` (0 where it has none) where its objective is the largest it can
+    be (every swept range whole), NaN where it does not apply."""
+    v, _ = objective_value(prob, row)
+    if prob.objective not in ("widest_free_ii", "widest_free") or math.isnan(v) or not prob.spec.inputs:
+        return math.nan
+    top = min(a.stop - a.start for a in prob.spec.inputs)
+    if v < top - dd.FULL_TURN_TOL:
+        return math.nan
+    m = float(row.get("min_transmission", math.nan))
+    return 0.0 if math.isnan(m) else m
+
+
 def score(prob: Problem, row: Mapping[str, Any]) -> float:
     """What differential evolution minimises (module docstring)."""
     v, feasible = objective_value(prob, row)
     if not row["valid"]:
         return INVALID
     v = 0.0 if math.isnan(v) else v
-    return -v if feasible else INFEASIBLE - v
+    if not feasible:
+        return INFEASIBLE - v
+    t = tie_break(prob, row)
+    return -(v + (0.0 if math.isnan(t) else t))
 
 
 @dataclass
@@ -142,6 +171,8 @@ class Result:
     generation: list[int] = field(default_factory=list)
     generations: int = 0
     message: str = ""
+    #: The best design's certified ranges (:func:`certify_best`) per input, or None.
+    certified: dict[str, dict[str, Any]] | None = None
 
     @property
     def best_index(self) -> int:
@@ -153,16 +184,22 @@ class Result:
 
     def summary(self) -> dict[str, Any]:
         """``best`` (dimension -> degrees), ``objective`` (null where no design assembled),
-        ``feasible``, ``grashof_class``, ``pose`` (the file pose's input angles), ``evaluations``,
-        ``generations``, ``message``."""
+        ``tie_break`` (null where it does not apply), ``feasible``, ``grashof_class``, ``pose``
+        (the file pose's input angles), ``evaluations``, ``generations``, ``message``, and
+        ``certified`` where the best design was certified."""
         row = self.rows[self.best_index]
         v, feasible = objective_value(self.problem, row)
-        return {"family": self.problem.family, "objective_name": self.problem.objective,
+        t = tie_break(self.problem, row)
+        out = {"family": self.problem.family, "objective_name": self.problem.objective,
                 "constraints": list(self.problem.constraints), "best": self.best,
-                "objective": None if math.isnan(v) else v, "feasible": bool(feasible and row["valid"]),
+                "objective": None if math.isnan(v) else v, "tie_break": None if math.isnan(t) else t,
+                "feasible": bool(feasible and row["valid"]),
                 "valid": bool(row["valid"]), "grashof_class": row.get("grashof_class", ""),
                 "pose": row.get("pose", {}), "evaluations": len(self.points), "generations": max(0, self.generations - 1),
                 "message": self.message}
+        if self.certified is not None:
+            out["certified"] = self.certified
+        return out
 
 
 def _evaluator(prob: Problem, scheduler: Any, chunk: int) -> tuple[Callable[[list[list[float]]], list[dict[str, Any]]],
@@ -181,7 +218,8 @@ def _evaluator(prob: Problem, scheduler: Any, chunk: int) -> tuple[Callable[[lis
 
 
 def optimize(prob: Problem, *, seed: int = 0, maxiter: int = 30, popsize: int = 8, scheduler: Any = None,
-             chunk: int = 4, progress: Callable[[int, float], None] | None = None) -> Result:
+             chunk: int = 4, progress: Callable[[int, float], None] | None = None,
+             certify: float | None = None) -> Result:
     """Maximise `prob`'s objective by differential evolution.
 
     Parameters
@@ -195,16 +233,30 @@ def optimize(prob: Problem, *, seed: int = 0, maxiter: int = 30, popsize: int = 
     chunk : int
         Designs per task.
     progress : callable (generation, best objective), optional
-        Called after each generation (0: the initial population).
+        Called after each generation (0: the initial population) with the objective of the
+        best feasible design so far (NaN where none is feasible).
+    certify : float, optional
+        Certify the best design's ranges at the end (:func:`certify_best`, boxes down to
+        this width, degrees): ``Result.certified``.
 
     Returns
     -------
     Result
+
+    Raises
+    ------
+    InputError
+        Bad `maxiter` or `popsize`; with `certify`, a family without a closed form
+        (argument ``"certify"``) or no input swept.
     """
     from scipy.optimize import differential_evolution
 
     if maxiter < 1 or popsize < 1:
         raise InputError("expected maxiter and popsize of at least 1", "maxiter", value=(maxiter, popsize))
+    if certify is not None:
+        if not prob.spec.inputs:
+            raise InputError("nothing to certify: the objective sweeps no input; give --input", "certify")
+        certify = designs.check_certify(dd.probe(prob.spec), certify)
     run, close = _evaluator(prob, scheduler, max(1, chunk))
     result = Result(prob)
 
@@ -219,8 +271,8 @@ def optimize(prob: Problem, *, seed: int = 0, maxiter: int = 30, popsize: int = 
         result.generation.extend([gen] * len(pts))
         result.generations += 1
         if progress is not None:
-            best = min(result.scores)
-            progress(result.generations, -best if best <= 0 else math.nan)
+            k = result.best_index
+            progress(result.generations, objective_value(prob, result.rows[k])[0] if result.scores[k] <= 0 else math.nan)
         return out
 
     try:
@@ -229,7 +281,20 @@ def optimize(prob: Problem, *, seed: int = 0, maxiter: int = 30, popsize: int = 
     finally:
         close()
     result.message = str(de.message)
+    if certify is not None:
+        result.certified = certify_best(prob, result, certify)
     return result
+
+
+def certify_best(prob: Problem, result: Result, min_width: float) -> dict[str, dict[str, Any]] | None:
+    """The best design's inputs, each range certified (:func:`spherikin.designs.certified_widest`):
+    input -> ``certified_widest_free_ii``, ``certified_full_turn``; None where it does not
+    assemble."""
+    row = result.rows[result.best_index]
+    if not row["valid"]:
+        return None
+    mech, _ = dd.build(prob.family, {**prob.spec.fixed, **result.best, **row["pose"]})
+    return {a.name: designs.certified_widest(mech, a, min_width) for a in prob.spec.inputs}
 
 
 def best_file(prob: Problem, result: Result, suffix: str = ".yaml") -> str:
@@ -261,6 +326,8 @@ def history_dataset(prob: Problem, result: Result) -> Any:
         for k, name in enumerate(prob.names)}
     obj, feas = zip(*(objective_value(prob, r) for r in result.rows)) if n else ((), ())
     data["objective"] = ("evaluation", np.array(obj, float), {"long_name": f"{prob.objective} (NaN: not valid)"})
+    data["tie_break"] = ("evaluation", np.array([tie_break(prob, r) for r in result.rows], float), {
+        "units": "deg", "long_name": "min_transmission where the objective is the whole swept range (NaN: not applied)"})
     data["score"] = ("evaluation", np.array(result.scores, float), {"long_name": "what the optimiser minimised"})
     data["feasible"] = ("evaluation", np.array(feas, bool))
     data["valid"] = ("evaluation", np.array([r["valid"] for r in result.rows], bool))
@@ -284,5 +351,5 @@ def history_dataset(prob: Problem, result: Result) -> Any:
     return ds
 
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "Problem", "Result", "best_file", "history_dataset", "objective_value",
-           "optimize", "problem", "score"]
+__all__ = ["CONSTRAINTS", "OBJECTIVES", "Problem", "Result", "best_file", "certify_best", "history_dataset",
+           "objective_value", "optimize", "problem", "score", "tie_break"]

@@ -30,16 +30,26 @@ import math
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import pairwise, product
+from itertools import product
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from .design_range import (
+    CERTIFIED_FIELDS,
+    RESULT_FIELDS,
+    WIDEST_FIELDS,
+    certified_variables,
+    certified_widest,
+    check_certify,
+    free_range,
+    widest_free,
+)
 from .errors import InputError, SpherikinError
 from .model import Mechanism
 from .spec import mechanism_as_dict, mechanism_from_dict
-from .sweeps import Axis, Poser, locate_1d, runner
+from .sweeps import Axis, runner
 from .tolerances import TOL
 
 FloatArray = NDArray[np.float64]
@@ -67,14 +77,20 @@ class DesignSpec:
     parameters: tuple[Parameter, ...]
     inputs: tuple[Axis, ...]
     tol: float = TOL
+    #: With a value (degrees, the smallest box): each input's range is also certified
+    #: (:func:`certified_widest`); None: sampled only.
+    certify: float | None = None
 
     def as_json(self, mech: Mechanism) -> str:
-        return json.dumps({
+        data: dict[str, Any] = {
             "mechanism": mechanism_as_dict(mech),
             "parameters": [[p.joint, p.kind, p.axis.start, p.axis.stop, p.axis.step] for p in self.parameters],
             "inputs": [[a.name, a.start, a.stop, a.step] for a in self.inputs],
             "tol": self.tol,
-        }, sort_keys=True)
+        }
+        if self.certify is not None:
+            data["certify"] = self.certify
+        return json.dumps(data, sort_keys=True)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -150,128 +166,6 @@ def design_axes(mech: Mechanism, parameters: Sequence[Parameter], values: Sequen
     return axes
 
 
-RESULT_FIELDS = ("free_lower", "free_upper", "free_range", "full_turn", "singular_count", "lower_type", "upper_type")
-#: The widest free intervals anywhere in the swept range: of every singularity, and of
-#: type II ones only (variables with an ``input`` dimension).
-WIDEST_FIELDS = ("widest_free", "widest_free_ii")
-#: The singularity types that bound each of :data:`WIDEST_FIELDS` (III is I and II).
-WIDEST_TYPES = {"widest_free": ("I", "II", "III"), "widest_free_ii": ("II", "III")}
-
-
-def widest_free(theta: FloatArray, assembled: NDArray[np.bool_], singular: Sequence[tuple[float, str]],
-                periodic: bool = False) -> dict[str, float]:
-    """The widest intervals of a 1-D sweep free of singular poses (radians).
-
-    An interval is free where the mechanism is assembled throughout (between samples
-    that assemble, up to a singular pose located in the gap to a sample that does not:
-    the dead centre) and no singular pose of the counted types lies inside it.
-
-    Parameters
-    ----------
-    theta : ndarray, shape (n,)
-        The swept input's samples, radians, increasing.
-    assembled : ndarray of bool, shape (n,)
-    singular : sequence of (float, str)
-        The located singular poses: the swept input (radians) and the type ("I", "II"
-        or "III").
-    periodic : bool
-        The sweep is one full turn whose two ends are the same pose: an interval
-        through the ends counts as one.
-
-    Returns
-    -------
-    dict
-        ``widest_free`` (no singular pose of any type) and ``widest_free_ii`` (no type
-        II or III pose; type I poses, where the output stops, may lie inside).
-    """
-    n = len(theta)
-    runs: list[tuple[float, float]] = []
-    k = 0
-    while k < n:
-        if not assembled[k]:
-            k += 1
-            continue
-        j = k
-        while j + 1 < n and assembled[j + 1]:
-            j += 1
-        lo, hi = float(theta[k]), float(theta[j])
-        if k > 0:  # the dead centre in the gap below
-            lo = min((v for v, _ in singular if theta[k - 1] <= v <= theta[k]), default=lo)
-        if j < n - 1:
-            hi = max((v for v, _ in singular if theta[j] <= v <= theta[j + 1]), default=hi)
-        runs.append((lo, hi))
-        k = j + 1
-    out: dict[str, float] = {}
-    for field, kinds in WIDEST_TYPES.items():
-        cuts = sorted(v for v, t in singular if t in kinds)
-        pieces: list[list[float]] = []
-        for lo, hi in runs:
-            points = [lo, *(c for c in cuts if lo < c < hi), hi]
-            pieces.append([b - a for a, b in pairwise(points)])
-        lengths = [x for p in pieces for x in p]
-        whole = len(runs) == 1 and len(pieces[0]) == 1
-        if periodic and runs and not whole and runs[0][0] == theta[0] and runs[-1][1] == theta[-1]:
-            lengths.append(pieces[0][0] + pieces[-1][-1])  # through the ends
-        out[field] = max(lengths, default=0.0)
-    return out
-
-
-def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
-    """The singularity-free interval of one input around the file's pose (offset 0).
-
-    The input `axis.name` is swept over `axis` (degrees; must contain 0), the other
-    inputs held at the file's pose.
-
-    Returns
-    -------
-    dict
-        ``free_lower``, ``free_upper``, ``free_range`` (degrees), ``lower_type``,
-        ``upper_type`` ("I", "II", "III" or "end"), ``full_turn`` (bool),
-        ``singular_count`` (int), and anywhere in the swept range (not only around the
-        file's pose) ``widest_free`` and ``widest_free_ii`` (degrees, :func:`widest_free`).
-    """
-    poser = Poser(mech)
-    index = mech.inputs.index(axis.name)
-    theta = axis.radians
-    vec = np.zeros((len(theta), len(mech.inputs)))
-    vec[:, index] = theta
-    axes, _ = poser.poses(vec)
-    base = np.zeros(len(mech.inputs))
-    found = locate_1d(mech, poser, base, index, theta, axes, tol)
-    lo, hi = math.radians(axis.start), math.radians(axis.stop)
-    lower, upper, lt, ut = lo, hi, "end", "end"
-    for s in found:
-        v = s.values[index]
-        if v <= 0.0 and v >= lower:
-            lower, lt = v, s.type
-        if v >= 0.0 and v <= upper:
-            upper, ut = v, s.type
-            break
-    ok = np.all(np.isfinite(axes), axis=(-1, -2))
-    # unassembled samples without a located dead centre still bound the interval
-    zero = int(np.argmin(np.abs(theta)))
-    if not ok[zero]:
-        lower = upper = 0.0
-        lt = ut = "II"
-    else:
-        bad_hi = np.nonzero(~ok & (theta > 0))[0]
-        bad_lo = np.nonzero(~ok & (theta < 0))[0]
-        if len(bad_hi) and theta[bad_hi[0]] < upper:
-            upper, ut = float(theta[bad_hi[0] - 1]), "II"
-        if len(bad_lo) and theta[bad_lo[-1]] > lower:
-            lower, lt = float(theta[bad_lo[-1] + 1]), "II"
-    full = bool(not found and ok.all() and axis.stop - axis.start >= 360.0 - 1e-9)
-    turn = len(theta) > 1 and abs(theta[-1] - theta[0] - 2 * math.pi) <= 1e-9
-    periodic = bool(turn and ok[0] and ok[-1] and np.allclose(axes[0], axes[-1], rtol=0.0, atol=1e-9))
-    widest = widest_free(theta, ok, [(s.values[index], s.type) for s in found], periodic)
-    return {
-        "free_lower": math.degrees(lower), "free_upper": math.degrees(upper),
-        "free_range": math.degrees(upper - lower), "full_turn": full,
-        "singular_count": len(found), "lower_type": lt, "upper_type": ut,
-        **{k: math.degrees(v) for k, v in widest.items()},
-    }
-
-
 def evaluate_designs(mech_dict: dict[str, Any], spec_json: str, indices: Sequence[int]) -> list[dict[str, Any]]:
     """Evaluate designs by flat grid index (a dask task; plain data in and out).
 
@@ -292,7 +186,10 @@ def evaluate_designs(mech_dict: dict[str, Any], spec_json: str, indices: Sequenc
             design = mech.with_axes(design_axes(mech, spec.parameters, values))
             with np.errstate(invalid="ignore", divide="ignore"):
                 for a in spec.inputs:
-                    for k, v in free_range(design, a, spec.tol).items():
+                    found = free_range(design, a, spec.tol)
+                    if spec.certify is not None:
+                        found.update(certified_widest(design, a, spec.certify))
+                    for k, v in found.items():
                         row[f"{k}_{a.name}"] = v
         except SpherikinError:
             row["valid"] = False
@@ -303,7 +200,7 @@ def evaluate_designs(mech_dict: dict[str, Any], spec_json: str, indices: Sequenc
 def _spec_from_json(mech: Mechanism, text: str) -> DesignSpec:
     data = json.loads(text)
     params = tuple(Parameter(j, k, Axis(f"{j}.{k}", s, e, st)) for j, k, s, e, st in data["parameters"])
-    return DesignSpec(params, tuple(Axis(*a) for a in data["inputs"]), float(data["tol"]))
+    return DesignSpec(params, tuple(Axis(*a) for a in data["inputs"]), float(data["tol"]), data.get("certify"))
 
 
 def empty_design_dataset(mech: Mechanism, spec: DesignSpec) -> Any:
@@ -337,6 +234,8 @@ def empty_design_dataset(mech: Mechanism, spec: DesignSpec) -> Any:
     data["widest_free_ii"] = ((*dims, "input"), np.full(per_input, np.nan), {
         "units": "deg", "long_name": "widest interval of the swept range with no type II or III singular pose "
         "and no dead centre (type I poses, where the output stops, may lie inside)"})
+    if spec.certify is not None:
+        data.update(certified_variables(dims, per_input))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({
         "title": f"spherikin design sweep of {mech.name or 'a mechanism'}",
@@ -348,6 +247,8 @@ def empty_design_dataset(mech: Mechanism, spec: DesignSpec) -> Any:
         "spec": spec.as_json(mech),
         "complete": 0,
     })
+    if spec.certify is not None:
+        ds.attrs["certify_min_width"] = spec.certify
     return ds
 
 
@@ -361,8 +262,9 @@ def _store(ds: Any, spec: DesignSpec, rows: list[dict[str, Any]]) -> None:
         for i, a in enumerate(spec.inputs):
             for f in RESULT_FIELDS:
                 ds[f"{f}_{a.name}"].values[where] = row[f"{f}_{a.name}"]
-            for f in WIDEST_FIELDS:
-                ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
+            for f in WIDEST_FIELDS + CERTIFIED_FIELDS:
+                if f in ds:
+                    ds[f].values[(*where, i)] = row[f"{f}_{a.name}"]
 
 
 def run_design(
@@ -409,39 +311,95 @@ def run_design(
         ``"scheduler"``); ResumeError where `out` was made by another design sweep.
     """
     _check(mech, spec)
+
+    def check(ds: Any) -> None:
+        if any(f not in ds for f in WIDEST_FIELDS):
+            raise runner.ResumeError(f"{os.fspath(out or '')} has no {' or '.join(WIDEST_FIELDS)} (an older "
+                                     "spherikin made it); run again without --resume")
+
+    def keep(ds: Any, flats: Sequence[int], rows: list[dict[str, Any]]) -> None:
+        _store(ds, spec, rows)
+
+    text = spec.as_json(mech)
+    return run_grid(out, text, lambda: empty_design_dataset(mech, spec), evaluate_designs,
+                    (mechanism_as_dict(mech), text), lambda flats: list(flats), keep, scheduler=scheduler,
+                    chunk=chunk, resume=resume, progress=progress, checkpoint_seconds=checkpoint_seconds,
+                    check=check)
+
+
+def run_grid(
+    out: str | os.PathLike[str] | None,
+    text: str,
+    empty: Callable[[], Any],
+    evaluate: Callable[..., list[dict[str, Any]]],
+    args: Sequence[Any],
+    task: Callable[[Sequence[int]], Any],
+    keep: Callable[[Any, Sequence[int], list[dict[str, Any]]], None],
+    *,
+    scheduler: Any = None,
+    chunk: int = 8,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    checkpoint_seconds: float = 10.0,
+    check: Callable[[Any], None] | None = None,
+) -> Any:
+    """A grid of designs, chunked, through the resumable runner (:func:`run_design` and
+    :func:`spherikin.design_dims.run_family_design` are this with their own evaluation).
+
+    Parameters
+    ----------
+    out, scheduler, chunk, resume, progress, checkpoint_seconds
+        As :func:`run_design`.
+    text : str
+        The run's arguments as canonical JSON (the file's attribute ``spec``, checked on
+        resuming).
+    empty : callable () -> Dataset
+        The Dataset with nothing computed; its variable ``computed`` spans the grid.
+    evaluate : callable (*args, payload) -> list of dict
+        A module-level function (a dask task): one row per design of the payload.
+    args : sequence
+        Its first arguments, the same for every chunk (sent to a cluster's workers once).
+    task : callable (flat indices) -> payload
+        What a chunk of designs (flat grid indices) is sent as.
+    keep : callable (Dataset, flat indices, rows) -> None
+        Stores a chunk's rows.
+    check : callable (Dataset) -> None, optional
+        Called on the Dataset to fill (a resumed file's) before any work.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
     if out is not None:
         runner.check_out(out)
-    ds = runner.start(out, spec.as_json(mech), lambda: empty_design_dataset(mech, spec), resume)
-    if any(f not in ds for f in WIDEST_FIELDS):
-        raise runner.ResumeError(f"{os.fspath(out or '')} has no {' or '.join(WIDEST_FIELDS)} (an older "
-                                 "spherikin made it); run again without --resume")
+    ds = runner.start(out, text, empty, resume)
+    if check is not None:
+        check(ds)
     size = max(1, chunk)
     todo = [int(i) for i in np.nonzero(~ds["computed"].values.reshape(-1))[0]]
     chunks = [todo[s:s + size] for s in range(0, len(todo), size)]
-    mech_dict = mechanism_as_dict(mech)
-    text = spec.as_json(mech)
 
     def compute(ks: Sequence[int]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
         if scheduler == "inline":
             for k in ks:
-                yield k, evaluate_designs(mech_dict, text, chunks[k])
+                yield k, evaluate(*args, task(chunks[k]))
         elif ks:
-            yield from _on_cluster(scheduler, mech_dict, text, {k: chunks[k] for k in ks})
+            yield from _on_cluster(scheduler, evaluate, args, {k: task(chunks[k]) for k in ks})
 
     def store(ds: Any, k: int, rows: list[dict[str, Any]]) -> None:
-        _store(ds, spec, rows)
+        keep(ds, chunks[k], rows)
 
     def finish(ds: Any) -> Any:
         ds.attrs["complete"] = int(bool(ds["computed"].values.all()))
         return ds
 
-    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=int(np.prod(spec.shape)),
+    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=int(ds["computed"].size),
                              progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish,
                              size=lambda k: len(chunks[k]))
 
 
-def _on_cluster(scheduler: Any, mech_dict: dict[str, Any], text: str,
-                chunks: Mapping[int, list[int]]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+def _on_cluster(scheduler: Any, evaluate: Callable[..., list[dict[str, Any]]], args: Sequence[Any],
+                chunks: Mapping[int, Any]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
     """Evaluate chunks of designs as tasks of a dask.distributed cluster, yielding each
     chunk's number and rows as it finishes; outstanding tasks are cancelled when closed."""
     from distributed import as_completed
@@ -449,8 +407,8 @@ def _on_cluster(scheduler: Any, mech_dict: dict[str, Any], text: str,
     client, close = runner.dask_client(scheduler)
     futures: dict[Any, int] = {}
     try:
-        mech_future = client.scatter(mech_dict, broadcast=True)
-        futures = {client.submit(evaluate_designs, mech_future, text, c, pure=False): k for k, c in chunks.items()}
+        shared = client.scatter(list(args), broadcast=True)
+        futures = {client.submit(evaluate, *shared, c, pure=False): k for k, c in chunks.items()}
         for fut in as_completed(list(futures)):
             yield futures[fut], fut.result()
     finally:
@@ -472,6 +430,8 @@ def _check(mech: Mechanism, spec: DesignSpec) -> None:
             raise InputError(f"not an input joint; inputs are {', '.join(mech.inputs)}", "inputs", key=a.name)
         if not a.start <= 0.0 <= a.stop:
             raise InputError("the range must contain 0 (the design's file pose)", "inputs", key=a.name)
+    if spec.certify is not None:
+        check_certify(mech, spec.certify)
 
 
 def default_inputs(mech: Mechanism, given: Mapping[str, Axis] | None = None, step: float = 2.0) -> tuple[Axis, ...]:
@@ -491,7 +451,8 @@ def summarize_design(ds: Any) -> dict[str, Any]:
         file's pose and the design that has it), ``full_turns`` (designs that turn
         fully), and for each of ``widest_free`` and ``widest_free_ii`` an object
         ``{"value": degrees, "design": {...}}`` (the largest over the designs), or null
-        where no design was computed.
+        where no design was computed; with certification also
+        ``certified_widest_free_ii`` (the same form) and ``certified_full_turns``.
     """
     out: dict[str, Any] = {
         "designs": int(ds["computed"].size),
@@ -516,6 +477,9 @@ def summarize_design(ds: Any) -> dict[str, Any]:
         }
         for f in WIDEST_FIELDS:
             out["best"][n][f] = _best(ds, f, n, dims) if f in ds else None
+        if "certified_widest_free_ii" in ds:
+            out["best"][n]["certified_widest_free_ii"] = _best(ds, "certified_widest_free_ii", n, dims)
+            out["best"][n]["certified_full_turns"] = int(ds["certified_full_turn"].sel(input=n).values.sum())
     return out
 
 
@@ -534,8 +498,12 @@ def design_grid(spec: DesignSpec) -> list[tuple[float, ...]]:
 
 
 __all__ = [
+    "CERTIFIED_FIELDS",
     "DesignSpec",
     "Parameter",
+    "certified_variables",
+    "certified_widest",
+    "check_certify",
     "default_inputs",
     "design_axes",
     "design_grid",
@@ -544,6 +512,7 @@ __all__ = [
     "free_range",
     "parse_parameter",
     "run_design",
+    "run_grid",
     "summarize_design",
     "widest_free",
 ]

@@ -3,7 +3,6 @@ designs in a family's dimensions (:mod:`spherikin.design_dims`, :mod:`spherikin.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -12,8 +11,9 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..errors import InputError
-from ._app import Lazy, app, check_tol, console, err_console, print_json
+from ._app import Lazy, app, check_tol, console, print_json
 from ._output import print_table
+from ._progress import interrupted, stage_bars
 
 dd = Lazy("spherikin.design_dims")
 do = Lazy("spherikin.design_opt")
@@ -37,18 +37,18 @@ def _input_ranges(items: list[str] | None) -> dict[str, tuple[float, float, floa
 
 def family_design(family: str, dims: list[str], fixed: list[str] | None, inputs: list[str] | None,
                   scheduler: str | None, chunk: int, out: Path, resume: bool, tol: float, json_out: bool,
-                  progress: bool, bars: Callable[[bool], Any], interrupted: Callable[[Path], None]) -> None:
-    """The family way of `spherikin design`: a grid over the family's dimensions (`bars`: the
-    design command's progress bars, `interrupted`: what it says on Ctrl-C)."""
+                  progress: bool, certify: float | None = None) -> None:
+    """The family way of `spherikin design`: a grid over the family's dimensions (`certify`:
+    the smallest box, degrees, where each range is also certified)."""
     if chunk < 1:
         raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
-    spec, mech = dd.family_spec(family, dims, fixed, _input_ranges(inputs), tol)
+    spec, mech = dd.family_spec(family, dims, fixed, _input_ranges(inputs), tol, certify=certify)
     if scheduler != "inline":
         from ._warm import warm_all
 
         warm_all()
-    with bars(progress and not json_out) as update:
+    with stage_bars(progress and not json_out) as update:
         try:
             ds = dd.run_family_design(spec, mech, out, scheduler=scheduler, chunk=chunk, resume=resume,
                                       progress=None if update is None else (lambda d, t: update("designs", d, t)))
@@ -76,6 +76,11 @@ def family_design(family: str, dims: list[str], fixed: list[str] | None, inputs:
         if "widest_free_ii" in best:
             table.add_row(f"widest type II-free interval of {escape(n)}",
                           f"{best['widest_free_ii']['value']:.6g} deg at {at(best['widest_free_ii']['design'])}")
+        if "certified_widest_free_ii" in best:
+            c = best["certified_widest_free_ii"]
+            table.add_row(f"widest type II-free interval of {escape(n)}, proved",
+                          f"{c['value']:.6g} deg at {at(c['design'])}")
+            table.add_row(f"designs with a proved full turn of {escape(n)}", str(best["certified_full_turns"]))
     if "min_transmission" in summary:
         m = summary["min_transmission"]
         table.add_row("best min_transmission", f"{m['value']:.6g} deg at {at(m['design'])}")
@@ -109,12 +114,15 @@ def optimize_command(
     history: Annotated[Path | None, typer.Option(help="A NetCDF file of every design evaluated.")] = None,
     force: Annotated[bool, typer.Option("--force", help="Overwrite --out if it exists.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
+    certify: Annotated[bool, typer.Option("--certify", help=(
+        "Prove the best design's widest type II-free interval of each input (spherikin certify over the swept "
+        "range): certified in the summary."))] = False,
+    min_width: Annotated[float, typer.Option(
+        "--min-width", help="With --certify: degrees, the smallest box of the proof.")] = 0.5,
     json_out: Annotated[bool, typer.Option("--json", help="Print the result as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Optimise a family's dimensions by differential evolution (each generation evaluated on dask.distributed) and write the best design as a mechanism file."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     if out.suffix.lower() not in (".yaml", ".yml", ".json"):
         raise InputError(f"--out {str(out)!r}: expected a .yaml, .yml or .json file")
     if out.exists() and not force:
@@ -125,16 +133,14 @@ def optimize_command(
         from ._warm import warm_all
 
         warm_all()
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[best]}"),
-               TimeElapsedColumn())
-    with Progress(*columns, console=err_console, transient=True, disable=not progress or json_out) as bar:
-        task = bar.add_task("generations", total=maxiter + 1, best="")
+    with stage_bars(progress and not json_out) as bar:
 
         def update(gen: int, best: float) -> None:
-            bar.update(task, completed=gen, best=f"best {objective} {best:.6g}")
+            if bar is not None:
+                bar("generations", gen, maxiter + 1, f"best {objective} {best:.6g}")
 
         result = do.optimize(problem, seed=seed, maxiter=maxiter, popsize=popsize, scheduler=scheduler,
-                             progress=update)
+                             progress=update, certify=min_width if certify else None)
     text = do.best_file(problem, result, out.suffix)
     out.write_text(text, encoding="utf-8")
     if history is not None:
@@ -151,6 +157,11 @@ def optimize_command(
     for k, v in summary["best"].items():
         table.add_row(escape(k), f"{v:.6g}")
     table.add_row(escape(objective), "—" if summary["objective"] is None else f"{summary['objective']:.6g}")
+    if summary["tie_break"] is not None:
+        table.add_row("tie break: min_transmission", f"{summary['tie_break']:.6g}")
+    for n, c in (summary.get("certified") or {}).items():
+        table.add_row(f"widest type II-free interval of {escape(n)}, proved",
+                      f"{c['certified_widest_free_ii']:.6g} deg" + (" (a full turn)" if c["certified_full_turn"] else ""))
     table.add_row("feasible", str(summary["feasible"]).lower())
     if summary.get("grashof_class"):
         table.add_row("Grashof class", escape(summary["grashof_class"]))

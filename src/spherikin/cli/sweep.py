@@ -151,7 +151,7 @@ def _print_summary(summary: dict[str, Any], title: str, names: list[str], locate
 def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str] | None, out: Path, resume: bool,
                   tol: float, branch: int | None, chunk: int | None, curves: bool, json_out: bool, progress: bool,
                   absolute: list[str] | None = None, trace_point: list[str] | None = None,
-                  scheduler: str | None = None) -> None:
+                  scheduler: str | None = None, checkpoint_seconds: float = 10.0) -> None:
     mechanism = load(mech)
     ranges = _ranges(with_absolute(input, absolute), mechanism)
     points = parse_trace_points(trace_point, mechanism)
@@ -164,12 +164,15 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
     check_tol(tol)
     if chunk is not None and chunk < 1:
         raise InputError(f"expected a positive number of samples, got {chunk}", "chunk")
+    if not checkpoint_seconds >= 0 or checkpoint_seconds == float("inf"):
+        raise InputError(f"expected a finite number of seconds, 0 or more, got {checkpoint_seconds}",
+                         "checkpoint-seconds")
     held = _held(hold, mechanism)
     spec = sw.spec_from_ranges(ranges, held, tol, branch, points)
     with _progress(progress and not json_out) as update:
         try:
             summary = _compute.run_file(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update,
-                                        curves=curves, scheduler=scheduler)
+                                        curves=curves, scheduler=scheduler, checkpoint_seconds=checkpoint_seconds)
         except KeyboardInterrupt:
             _interrupted(out)
             raise
@@ -202,7 +205,10 @@ def sweep_command(
     branch: Annotated[int | None, typer.Option(help="Closed-form assembly mode (default: the file's).")] = None,
     chunk: Annotated[int | None, typer.Option(
         help="Samples per chunk, each written to the file as it is done (default 65536 for a sweep, "
-        "262144 for a map).")] = None,
+        "262144 for a map, 1024 where the poses need the numeric position analysis).")] = None,
+    checkpoint_seconds: Annotated[float, typer.Option(
+        "--checkpoint-seconds", help="Least seconds between checkpoints: --out is replaced by a copy of what is "
+        "computed, so that even a killed run keeps it.")] = 10.0,
     scheduler: Annotated[str | None, typer.Option(help=(
         "Compute the chunks on a dask.distributed cluster: a scheduler address, or 'local' for a LocalCluster "
         "on this machine; default: in this process."))] = None,
@@ -212,7 +218,7 @@ def sweep_command(
     """Sweep one input: ratio, every measure and the type at each sample, and every singular pose crossed, located
     to 1e-12 rad. Unreachable samples are masked. Ctrl-C keeps what was computed; --resume completes it."""
     _grid_command("sweep", mech, input, hold, out, resume, tol, branch, chunk, False, json_out, progress,
-                  input_absolute, trace_point, scheduler)
+                  input_absolute, trace_point, scheduler, checkpoint_seconds)
 
 
 @app.command("map")
@@ -228,7 +234,10 @@ def map_command(
     branch: Annotated[int | None, typer.Option(help="Closed-form assembly mode (default: the file's).")] = None,
     chunk: Annotated[int | None, typer.Option(
         help="Samples per chunk, each written to the file as it is done (default 65536 for a sweep, "
-        "262144 for a map).")] = None,
+        "262144 for a map, 1024 where the poses need the numeric position analysis).")] = None,
+    checkpoint_seconds: Annotated[float, typer.Option(
+        "--checkpoint-seconds", help="Least seconds between checkpoints: --out is replaced by a copy of what is "
+        "computed, so that even a killed run keeps it.")] = 10.0,
     scheduler: Annotated[str | None, typer.Option(help=(
         "Compute the chunks on a dask.distributed cluster: a scheduler address, or 'local' for a LocalCluster "
         "on this machine; default: in this process."))] = None,
@@ -239,7 +248,7 @@ def map_command(
     """Map two inputs (the others held): ratio, every measure and the type over the grid, and the type I and II
     curves traced by continuation. Unreachable regions are masked. Ctrl-C keeps what was computed."""
     _grid_command("map", mech, input, hold, out, resume, tol, branch, chunk, curves, json_out, progress,
-                  input_absolute, trace_point, scheduler)
+                  input_absolute, trace_point, scheduler, checkpoint_seconds)
 
 
 @app.command("design")
@@ -261,6 +270,11 @@ def design_command(
     out: Annotated[Path, typer.Option("--out", "-o", help="The NetCDF file to write.")] = Path("design.nc"),
     resume: Annotated[bool, typer.Option("--resume", help="Complete an interrupted run's file --out.")] = False,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
+    certify: Annotated[bool, typer.Option("--certify", help=(
+        "Also prove each design's widest type II-free interval (spherikin certify over each swept range): "
+        "certified_widest_free_ii, certified_full_turn."))] = False,
+    min_width: Annotated[float, typer.Option(
+        "--min-width", help="With --certify: degrees, the smallest box of the proof.")] = 0.5,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
@@ -271,24 +285,26 @@ def design_command(
         if param:
             raise InputError("give either --dim (a family's dimensions) or --param (a joint axis), not both")
         return family_design(mech, dim or [], set_, input, scheduler, chunk, out, resume, tol, json_out, progress,
-                             _progress, _interrupted)
+                             min_width if certify else None)
     mechanism = load(mech)
     params = tuple(dz.parse_parameter(p, mechanism) for p in (param or []))
     given = {n: sw.Axis(n, *r) for n, r in _ranges(input, mechanism).items()}
     if chunk < 1:
         raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
-    spec = dz.DesignSpec(params, dz.default_inputs(mechanism, given), tol)
+    spec = dz.DesignSpec(params, dz.default_inputs(mechanism, given), tol, min_width if certify else None)
     if scheduler != "inline":  # compile here, once, with the notice: the workers then load the kernels
         from ._warm import warm_all
 
         warm_all()
-    with _progress(progress and not json_out) as update:
+    from ._progress import interrupted, stage_bars
+
+    with stage_bars(progress and not json_out) as update:
         try:
             ds = dz.run_design(mechanism, spec, out, scheduler=scheduler, chunk=chunk, resume=resume,
                                progress=None if update is None else (lambda d, t: update("designs", d, t)))
         except KeyboardInterrupt:
-            _interrupted(out)
+            interrupted(out)
             raise
     summary = dz.summarize_design(ds)
     summary["out"] = str(out)
@@ -311,6 +327,9 @@ def design_command(
             if best.get(field) is not None:
                 table.add_row(f"widest {what} interval of {name} ({field})",
                               f"{best[field]['value']:.6g} deg at {at(best[field]['design'])}")
+        if best.get("certified_widest_free_ii") is not None:
+            c = best["certified_widest_free_ii"]
+            table.add_row(f"widest type II-free interval of {name}, proved", f"{c['value']:.6g} deg at {at(c['design'])}")
         table.add_row(f"designs with a full turn of {name}", str(best["full_turns"]))
     print_table(table)
     if not summary["complete"]:
