@@ -22,7 +22,7 @@ from __future__ import annotations
 import functools
 import json
 import math
-from collections.abc import Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable
 from typing import Any
 
 from starlette.applications import Starlette
@@ -56,15 +56,29 @@ def _error(status: int, text: str) -> Response:
     return _json({"error": text}, status)
 
 
+#: Bytes of an oversized body read and discarded before the 413 (so that the client,
+#: still sending, reads the answer); beyond it the connection is closed.
+DRAIN = 64_000_000
+
+
+async def _too_large(stream: AsyncIterator[bytes], seen: int) -> BadRequest:
+    async for chunk in stream:
+        seen += len(chunk)
+        if seen > DRAIN:
+            break
+    return BadRequest(413, f"the request is larger than {MAX_BODY:,} bytes")
+
+
 async def _body(request: Request) -> dict[str, Any]:
+    stream = request.stream()
     length = request.headers.get("content-length")
     if length is not None and (not length.isdigit() or int(length) > MAX_BODY):
-        raise BadRequest(413, f"the request is larger than {MAX_BODY:,} bytes")
+        raise await _too_large(stream, 0)
     chunks, size = [], 0
-    async for chunk in request.stream():
+    async for chunk in stream:
         size += len(chunk)
         if size > MAX_BODY:
-            raise BadRequest(413, f"the request is larger than {MAX_BODY:,} bytes")
+            raise await _too_large(stream, size)
         chunks.append(chunk)
     raw = b"".join(chunks)
     try:

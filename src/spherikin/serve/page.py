@@ -40,8 +40,7 @@ button:hover { background: #e9eef5; cursor: pointer; }
 #angle { font-weight: bold; font-variant-numeric: tabular-nums; }
 .views { display: grid; grid-template-columns: minmax(0, 3fr) minmax(0, 2fr); gap: 12px; }
 #sphere { height: min(640px, 80vw); }
-#map { height: 430px; }
-#map:empty { display: none; }
+#map { height: 430px; width: 100%; display: none; }
 #measures { height: 220px; }
 table { border-collapse: collapse; font-size: 0.85em; } td, th { border-bottom: 1px solid #ddd; padding: 2px 6px; }
 th { text-align: left; background: #f4f4f4; } td { font-variant-numeric: tabular-nums; white-space: nowrap; }
@@ -114,7 +113,7 @@ _SCRIPT = r"""
       label.textContent = n;
       var range = document.createElement("input"), num = document.createElement("input"),
           out = document.createElement("output");
-      range.type = "range"; range.min = -180; range.max = 180; range.step = 0.1; range.value = 0; range.id = "in-" + n;
+      range.type = "range"; range.min = -180; range.max = 180; range.step = "any"; range.value = 0; range.id = "in-" + n;
       num.type = "number"; num.step = "any"; num.value = 0; num.id = "num-" + n;
       out.id = "abs-" + n;
       range.addEventListener("input", function () { set(n, +range.value, num); });
@@ -185,12 +184,13 @@ _SCRIPT = r"""
   function drawMap(info) {
     var div = $("map");
     cur.map = null;
-    if (!info.map) { Plotly.purge(div); div.textContent = ""; return Promise.resolve(); }
+    if (!info.map) { Plotly.purge(div); div.style.display = "none"; return Promise.resolve(); }
     return api("/api/map", {mechanism: cur.text}).then(function (r) {
       if (!r.ok) { say(r.data.error); return; }
       if (cur.text !== info.text) { return; }
       cur.map = r.data;
-      return Plotly.newPlot(div, r.data.figure.data, r.data.figure.layout, {displaylogo: false}).then(function () {
+      div.style.display = "block";
+      return Plotly.newPlot(div, r.data.figure.data, r.data.figure.layout, {displaylogo: false, responsive: true}).then(function () {
         div.on("plotly_click", function (e) {
           if (!e.points || !e.points.length) { return; }
           var v = {}; v[cur.map.inputs[0]] = +e.points[0].x; v[cur.map.inputs[1]] = +e.points[0].y;
@@ -260,7 +260,7 @@ _SCRIPT = r"""
     return Promise.all([
       Plotly.restyle($("sphere"), upd, cur.info.dynamic),
       Plotly.react($("measures"), bars, {margin: {l: 55, r: 10, t: 28, b: 30}, title: {text: "measures (0 where a condition holds)", font: {size: 12}},
-                                         yaxis: {type: "log", exponentformat: "power"}, showlegend: false}, {displaylogo: false})]);
+                                         xaxis: {type: "category"}, yaxis: {type: "log", exponentformat: "power"}, showlegend: false}, {displaylogo: false})]);
   }
 
   // ------------------------------------------------------------------ controls
