@@ -24,6 +24,14 @@ from ..tolerances import TOL
 
 FloatArray = NDArray[np.float64]
 
+#: Most samples of a sweep or map (100 million): the file is written chunk by chunk, so
+#: the bound is the disk and the time (hundreds of bytes a sample; hours at numeric
+#: mechanisms' speed), checked before anything is allocated.
+MAX_SAMPLES = 100_000_000
+#: Most samples of one row of a map (one value of its first input): a chunk holds whole
+#: rows, so a row is in memory at once.
+MAX_ROW_SAMPLES = 1_000_000
+
 
 @dataclass(frozen=True)
 class Axis:
@@ -177,6 +185,43 @@ def check_spec(mech: Mechanism, spec: SweepSpec) -> None:
                 or a.stop < a.start:
             raise InputError(f"expected START <= STOP and STEP > 0, got {a.start}:{a.stop}:{a.step}", "ranges",
                              key=a.name)
+    check_size(mech, spec)
+
+
+def bytes_per_sample(mech: Mechanism, spec: SweepSpec) -> int:
+    """About how many bytes a sample takes in the file (its float64 variables: the ratios,
+    measures, angles of every joint, transmission angles, signed measures, points)."""
+    return 8 * (12 + 2 * len(mech.joints) + len(mech.inputs) + len(spec.axes) + 3 * len(spec.points))
+
+
+def _bytes(n: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB", "TB", "PB", "EB"):
+        if n < 1000 or unit == "EB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1000
+    raise AssertionError  # pragma: no cover
+
+
+def check_size(mech: Mechanism, spec: SweepSpec) -> None:
+    """Refuse, before anything is allocated, a grid of more than :data:`MAX_SAMPLES`
+    samples or a map row of more than :data:`MAX_ROW_SAMPLES`, saying its size.
+
+    Raises
+    ------
+    InputError
+        (argument ``"ranges"``)
+    """
+    sizes = [math.floor((a.stop - a.start) / a.step + 1e-9) + 1 for a in spec.axes]  # exact, no float product
+    total = math.prod(sizes)
+    shape = " x ".join(f"{n:,}" for n in sizes)
+    if total > MAX_SAMPLES:
+        raise InputError(f"the grid has {total:,} samples ({shape}), about {_bytes(total * bytes_per_sample(mech, spec))} "
+                         f"on disk; a sweep or map has at most {MAX_SAMPLES:,}: take a larger STEP or a smaller range",
+                         "ranges")
+    if len(sizes) > 1 and math.prod(sizes[1:]) > MAX_ROW_SAMPLES:
+        raise InputError(f"a row of the map has {math.prod(sizes[1:]):,} samples (of {spec.axes[1].name}); a row has "
+                         f"at most {MAX_ROW_SAMPLES:,} (it is computed at once): take a larger STEP for it", "ranges",
+                         key=spec.axes[1].name)
 
 
 def input_vectors(mech: Mechanism, spec: SweepSpec, rows: slice | None = None) -> FloatArray:
@@ -227,4 +272,5 @@ def row_chunks(spec: SweepSpec, chunk_points: int) -> list[slice]:
     return [slice(s, min(n0, s + rows)) for s in range(0, n0, rows)]
 
 
-__all__ = ["Axis", "SweepSpec", "check_spec", "input_vectors", "row_chunks", "spec_from_ranges"]
+__all__ = ["MAX_ROW_SAMPLES", "MAX_SAMPLES", "Axis", "SweepSpec", "bytes_per_sample", "check_size", "check_spec",
+           "input_vectors", "row_chunks", "spec_from_ranges"]
