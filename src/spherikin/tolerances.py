@@ -29,5 +29,13 @@ SHELL_ATOL = 1e-12
 CERTIFY = 1e-6
 #: Located singular poses: Brent's absolute tolerance on the input angle (radians).
 LOCATE_XTOL = 1e-14
+#: Inputs within this (radians) of a branch point of the loop equations (located to
+#: about 1e-15 rad by the bordered system of :mod:`spherikin.position.branch`) are at it:
+#: the pose there is the branch point's, and only inputs farther on are beyond it.
+BRANCH_TOL = 1e-12
+#: A dyad's discriminant whose local minimum is at or below this touches zero there (a
+#: double root: a change point, where two assembly modes meet without a dead centre);
+#: the atol of :func:`spherikin.geometry.circle_intersection`.
+DOUBLE_ROOT_TOL = 1e-12
 #: The conditions listed at a located singular pose are those whose measure is below this.
 CONDITION_TOL = 1e-6

@@ -176,9 +176,14 @@ def _axis_terms(mech: Mechanism) -> tuple[FloatArray, FloatArray]:
 
 
 def closed_form_links(
-    mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs: tuple[float, ...]
+    mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs: tuple[float, ...], flat: int | None = None
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The closed-form mode with the given dyad signs, for inputs `vec` (..., n_inputs).
+
+    `flat`: a dyad whose discriminant is taken as 0 (its m on the great circle p-q, where
+    the two circles touch): the pose at a located fold or double root of that dyad, where
+    the square root of a discriminant of rounding size (about 1e-16) would move m by
+    about 1e-8.
 
     Returns
     -------
@@ -205,7 +210,7 @@ def closed_form_links(
     def other(j: int, b: int) -> int:
         return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
 
-    for d, sign in zip(plan.dyads, signs):
+    for i, (d, sign) in enumerate(zip(plan.dyads, signs)):
         kp, kq = other(d.p, d.x), other(d.q, d.y)
         p = np.einsum("...ab,b->...a", rb[..., body[kp], :, :] @ rel[..., kp, :, :], a[d.p])
         q = np.einsum("...ab,b->...a", rb[..., body[kq], :, :] @ rel[..., kq, :, :], a[d.q])
@@ -213,14 +218,119 @@ def closed_form_links(
         mx = np.einsum("...ab,b->...a", rel[..., side(d.m, d.x), :, :], a[d.m])
         qy = np.einsum("...ab,b->...a", rel[..., side(d.q, d.y), :, :], a[d.q])
         my = np.einsum("...ab,b->...a", rel[..., side(d.m, d.y), :, :], a[d.m])
-        m, disc = circle_intersection(p, q, np.sum(px * mx, axis=-1), np.sum(qy * my, axis=-1),
-                                      np.full(batch, sign))
+        cp, cq = np.sum(px * mx, axis=-1), np.sum(qy * my, axis=-1)
+        m, disc = circle_intersection(p, q, cp, cq, np.full(batch, sign))
+        if i == flat:
+            m = _touching(p, q, cp, cq)
         discs.append(disc)
         rb[..., d.x, :, :] = orthonormal_frame(p, m) @ np.swapaxes(orthonormal_frame(px, mx), -1, -2)
         rb[..., d.y, :, :] = orthonormal_frame(q, m) @ np.swapaxes(orthonormal_frame(qy, my), -1, -2)
     links = rb[..., list(body), :, :] @ rel
     axes = np.einsum("...jab,jb->...ja", links[..., mech.topology.carrier, :, :], a)
     return axes, np.stack(discs, axis=-1) if discs else np.zeros((*batch, 0)), links
+
+
+def _touching(p: FloatArray, q: FloatArray, cp: FloatArray, cq: FloatArray) -> FloatArray:
+    """m = a p + b q normalised: the point where the two circles touch (discriminant 0)."""
+    g = np.sum(p * q, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        den = 1.0 - g * g
+        a = ((cp - cq * g) / den)[..., None]
+        b = ((cq - cp * g) / den)[..., None]
+        m = a * p + b * q
+        return np.asarray(m / np.linalg.norm(m, axis=-1, keepdims=True), dtype=float)
+
+
+#: Imaginary step of :func:`discriminant_slopes` (complex-step differentiation).
+COMPLEX_STEP = 1e-30
+
+
+def discriminant_slopes(mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs: tuple[float, ...],
+                        index: int) -> tuple[FloatArray, FloatArray]:
+    """Each dyad's discriminant and its derivative along input `index`, for inputs `vec`.
+
+    The closed form of :func:`closed_form_links` evaluated in complex arithmetic at
+    ``vec + i h e_index`` (h = :data:`COMPLEX_STEP`): every step is analytic (Rodrigues'
+    formula, the cone intersection, frames normalised by sqrt(v . v)), so the imaginary
+    part over h is the derivative to rounding, with no cancellation. Where a
+    discriminant touches zero (a double root) its slope changes sign there as a simple
+    root, so the double root is located to rounding, which the discriminant itself
+    (known only to about 1e-16 near zero, i.e. its root to 1e-8) cannot give.
+
+    Parameters
+    ----------
+    vec : ndarray, shape (..., n_inputs)
+        Radians from the file's pose.
+    signs : tuple of float
+        The mode's dyad signs.
+    index : int
+        The input differentiated along (position in ``mech.inputs``).
+
+    Returns
+    -------
+    disc, slope : ndarray, shape (..., n_dyads)
+        NaN where an earlier dyad does not close.
+    """
+    a = mech.axes.astype(complex)
+    jl = mech.topology.joint_links
+    zvec = np.asarray(vec, dtype=float).astype(complex)
+    zvec[..., index] += 1j * COMPLEX_STEP
+    batch = zvec.shape[:-1]
+    kx, outer = _axis_terms(mech)
+    eye = np.eye(3)
+    rel = np.broadcast_to(eye.astype(complex), (*batch, len(mech.links), 3, 3)).copy()
+    pos = {j: k for k, j in enumerate(mech.input_indices)}
+    for j, parent, child, sign in plan.inner:
+        t = sign * zvec[..., pos[j]]
+        c, s = np.cos(t)[..., None, None], np.sin(t)[..., None, None]
+        rel[..., child, :, :] = rel[..., parent, :, :] @ (c * eye + s * kx[j] + (1.0 - c) * outer[j])
+    rb = np.full((*batch, len(plan.roots), 3, 3), np.nan, dtype=complex)
+    rb[..., 0, :, :] = eye
+    body = plan.body_of_link
+
+    def side(j: int, b: int) -> int:
+        return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
+
+    def other(j: int, b: int) -> int:
+        return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
+
+    def unit(v: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
+
+    def zcross(u: NDArray[np.complex128], v: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1], u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
+                         u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], axis=-1)
+
+    def frame(p: NDArray[np.complex128], m: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        e2 = unit(m - np.sum(m * p, axis=-1, keepdims=True) * p)
+        return np.stack([p, e2, zcross(p, e2)], axis=-1)
+
+    discs, slopes = [], []
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for d, sign in zip(plan.dyads, signs):
+            kp, kq = other(d.p, d.x), other(d.q, d.y)
+            p = np.einsum("...ab,b->...a", rb[..., body[kp], :, :] @ rel[..., kp, :, :], a[d.p])
+            q = np.einsum("...ab,b->...a", rb[..., body[kq], :, :] @ rel[..., kq, :, :], a[d.q])
+            px = np.einsum("...ab,b->...a", rel[..., side(d.p, d.x), :, :], a[d.p])
+            mx = np.einsum("...ab,b->...a", rel[..., side(d.m, d.x), :, :], a[d.m])
+            qy = np.einsum("...ab,b->...a", rel[..., side(d.q, d.y), :, :], a[d.q])
+            my = np.einsum("...ab,b->...a", rel[..., side(d.m, d.y), :, :], a[d.m])
+            cp, cq = np.sum(px * mx, axis=-1), np.sum(qy * my, axis=-1)
+            g = np.sum(p * q, axis=-1)
+            den = 1.0 - g * g
+            ca = (cp - cq * g) / den
+            cb = (cq - cp * g) / den
+            disc = 1.0 - ca * ca - cb * cb - 2.0 * ca * cb * g
+            discs.append(disc.real)
+            slopes.append(disc.imag / COMPLEX_STEP)
+            cc = sign * np.sqrt(disc / den)
+            m = unit(ca[..., None] * p + cb[..., None] * q + cc[..., None] * zcross(p, q))
+            m = np.where((disc.real < -1e-12)[..., None], np.nan, m)
+            rb[..., d.x, :, :] = frame(p, m) @ np.swapaxes(frame(px, mx), -1, -2)
+            rb[..., d.y, :, :] = frame(q, m) @ np.swapaxes(frame(qy, my), -1, -2)
+    if not discs:
+        return np.zeros((*batch, 0)), np.zeros((*batch, 0))
+    return np.stack(discs, axis=-1), np.stack(slopes, axis=-1)
 
 
 def closed_form_all(

@@ -30,6 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Mechanism
+from ..tolerances import BRANCH_TOL
+from .branch import solve_branch_point
 from .chain import Chain, as_dict, closure_of_axes
 from .closed_form import closed_form_all, dyad_plan
 from .results import DeadCentre, PoseSolution, beyond_message, describe_values
@@ -50,6 +52,10 @@ MIN_STEP = 1e-11
 MAX_STEPS = 200_000
 #: |lambda component of the unit tangent| below which a start point counts as a dead centre.
 FOLD_START_TOL = 1e-9
+
+#: Smallest singular value of dF/dq_free (relative) below which the pose at a target is
+#: checked for a branch point there (:func:`_branch_at_target`).
+NEAR_BRANCH = 1e-6
 
 #: Newton corrector: residual to reach, iterations allowed.
 CORRECTOR_TOL = 1e-13
@@ -123,6 +129,11 @@ class _Segment:
     def point_at(self, x0: FloatArray, tau0: FloatArray, s: float) -> tuple[bool, FloatArray]:
         """The curve's point at arc-length coordinate s from x0 along tau0 (pseudo-arclength)."""
         return self.correct(x0 + s * tau0, tau0, float(tau0 @ x0) + s)
+
+    def jacobian(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """F (n,) and its Jacobian over (free angles, lam) (n, n + 1)."""
+        f, jg, _ = self.evaluate(x)
+        return f, jg
 
     def polish(self, x: FloatArray) -> FloatArray:
         """Newton on the free angles at fixed lam, kept only if it stays at the point."""
@@ -222,6 +233,11 @@ def _continue(seg: _Segment, x0: FloatArray, arrival: FloatArray | None = None) 
             # det dF/dq_free changed sign while lam went on: a branch point (branches cross;
             # the loop equations with the inputs locked lose rank). Locate it and stop.
             x_b = _locate_branch(seg, x, tau, x_new, h, det, det_new)
+            solved = solve_branch_point(seg.jacobian, x_b)
+            if solved is not None:
+                x_b = solved
+            if solved is not None and abs(x_b[-1] - seg.length) <= BRANCH_TOL:
+                return _at_branch(seg, x_b, tau, steps)
             if x_b[-1] >= seg.length:
                 s_b = float(tau @ (x_b - x))
                 return _finish(seg, _arc_point_at_target(seg, x, tau, s_b), tau, steps)
@@ -230,6 +246,9 @@ def _continue(seg: _Segment, x0: FloatArray, arrival: FloatArray | None = None) 
             landed = _land(seg, x, tau, u, h)
             if landed is None:
                 landed = _arc_point_at_target(seg, x, tau, h)
+            near = _branch_at_target(seg, landed)
+            if near is not None:
+                return _at_branch(seg, near, tau, steps)
             return _finish(seg, landed, tau, steps)
         x, tau, u, det = x_new, tau_new, u_new, det_new
         h = min(h * (1.6 if easy else 1.0), MAX_STEP)
@@ -263,6 +282,25 @@ def _finish(seg: _Segment, x: FloatArray, tau: FloatArray, steps: int) -> _Conti
         x = seg.polish(x)
     _, jg, _ = seg.evaluate(x)
     return _ContinuationResult(True, x, seg.tangent(jg, tau), steps)
+
+
+def _at_branch(seg: _Segment, x_b: FloatArray, tau: FloatArray, steps: int) -> _ContinuationResult:
+    """The target is the branch point x_b: reached there, the pose solved at x_b itself."""
+    return _ContinuationResult(True, x_b, tau, steps, "", x_b.copy(), kind="branch point")
+
+
+def _branch_at_target(seg: _Segment, x: FloatArray) -> FloatArray | None:
+    """The branch point at the target where the pose reached there is one (to rounding):
+    where dF/dq_free is nearly singular at x, the bordered system is solved from x and
+    its solution kept if it lies at the target's lam."""
+    _, jg, _ = seg.evaluate(x)
+    sv = np.linalg.svd(jg[:, :-1], compute_uv=False)
+    if not sv.size or sv[-1] > NEAR_BRANCH * max(1.0, float(sv[0])):
+        return None
+    x_b = solve_branch_point(seg.jacobian, x)
+    if x_b is None or abs(x_b[-1] - seg.length) > BRANCH_TOL:
+        return None
+    return x_b
 
 
 def _lam_minus_target(seg: _Segment, x0: FloatArray, tau0: FloatArray, s: float) -> float:
@@ -382,14 +420,14 @@ def solve_from(
         res = _result_pose(mech, chain, seg, x, 0, values, tol, arrival)
         return res
     out = _continue(seg, x0, arrival)
-    if out.success:
-        return _result_pose(mech, chain, seg, out.x, out.steps, values, tol, out.tangent)
     dead = None
     if out.fold is not None:
         qf = seg.q_of(out.fold)
         rot = chain.rotations(qf)
         dead = DeadCentre(as_dict(mech, seg.values_of(out.fold)), chain.axes(rot), chain.sigma_min(qf),
                           out.kind)
+    if out.success:
+        return _result_pose(mech, chain, seg, out.x, out.steps, values, tol, out.tangent, dead)
     x_end = out.fold if out.fold is not None else out.x
     q_end = seg.q_of(x_end)
     rot = chain.rotations(q_end)
@@ -418,14 +456,18 @@ def _full_tangent(chain: Chain, seg: _Segment, tau: FloatArray) -> FloatArray:
 
 
 def _result_pose(mech: Mechanism, chain: Chain, seg: _Segment, x: FloatArray, steps: int,
-                 values: dict[str, float], tol: float, tangent: FloatArray | None) -> PoseSolution:
+                 values: dict[str, float], tol: float, tangent: FloatArray | None,
+                 branch: DeadCentre | None = None) -> PoseSolution:
+    """The solved pose at x; `branch`: the branch point x is (then the pose is kept as the
+    bordered system solved it: the closed form's square root of a vanishing discriminant
+    would move it by about 1e-8 rad)."""
     q = seg.q_of(x)
     rot = chain.rotations(q)
     axes = chain.axes(rot)
     residual = float(chain.closure(rot))
-    method = "continuation"
+    method = "continuation" if branch is None else "continuation, at a branch point"
     plan = dyad_plan(mech)
-    if plan is not None:
+    if plan is not None and branch is None:
         modes, valid, _ = closed_form_all(mech, plan, seg.values_of(x))
         if np.any(valid):
             cand = modes[valid]
@@ -453,4 +495,5 @@ def _result_pose(mech: Mechanism, chain: Chain, seg: _Segment, x: FloatArray, st
         method=method,
         cause=why,
         tangent=tangent_full,
+        dead_centre=branch,
     )

@@ -124,7 +124,10 @@ def trace_path(
     The first step is continued from the file's pose, every later one from the last
     pose reached. A step beyond a dead centre is reported unreached (with the located
     dead centre) and the path goes on from the last pose reached, so a path that comes
-    back is reached again, on the same branch.
+    back is reached again, on the same branch. A step at a branch point (within
+    :data:`~spherikin.tolerances.BRANCH_TOL`) is reached, with the branch point's pose,
+    and listed among the dead centres; the next step is continued from the pose before
+    it (no branch is determined beyond it).
 
     Parameters
     ----------
@@ -194,10 +197,16 @@ def trace_path(
             angles[k] = sol.joint_angles
             reasons.append("")
             causes.append(None)
-            q_anchor = chain.tree_angles(sol.joint_angles)
-            v_anchor = target.copy()
-            arrival = sol.tangent
-            blocked = None
+            dc = sol.dead_centre
+            if dc is None:
+                q_anchor = chain.tree_angles(sol.joint_angles)
+                v_anchor = target.copy()
+                arrival = sol.tangent
+                blocked = None
+            else:  # at a branch point: reached, but the path goes on from the pose before it
+                if not any(_same_values(dc.values, other.values) for other in dead):
+                    dead.append(dc)
+                    dead_steps.append(k)
         else:
             reasons.append(sol.reason)
             causes.append(sol.cause)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,7 +24,8 @@ from ..kinematics.singularity import TYPE_NAMES
 from ..kinematics.velocity import is_square, output_velocities, type_ii_measure
 from ..model import Mechanism
 from ..position import solve_pose
-from ..tolerances import CONDITION_TOL, LOCATE_XTOL, TOL
+from ..position.closed_form import closed_form_links, discriminant_slopes, dyad_plan
+from ..tolerances import BRANCH_TOL, CONDITION_TOL, DOUBLE_ROOT_TOL, LOCATE_XTOL, TOL
 from .measures import type_i_crossing
 from .poser import Poser
 
@@ -122,7 +125,7 @@ def locate_1d(
     """
     n = len(theta)
     ok = np.all(np.isfinite(axes), axis=(-1, -2))
-    found: list[tuple[float, str]] = []
+    found: list[Root] = []
     square = is_square(mech)
     if square and n:
         if w is None or f2 is None:
@@ -139,7 +142,7 @@ def locate_1d(
         if pair.any():
             g_step[1:][pair] = type_i_crossing(w[:-1][pair], w[1:][pair])
         found = locate_brackets(mech, poser, base, index, brackets_1d(ok, g_self, g_step, f2),
-                                lambda k: float(theta[k]))
+                                lambda k: float(theta[k]), (float(theta[0]), float(theta[-1])))
     return merge_located(mech, poser, base, index, found, tol)
 
 
@@ -213,21 +216,41 @@ def brackets_1d(ok: NDArray[np.bool_], g_self: FloatArray, g_step: FloatArray, f
 
 
 def locate_brackets(mech: Mechanism, poser: Poser, base: FloatArray, index: int, brackets: Brackets,
-                    theta: Callable[[int], float]) -> list[tuple[float, str]]:
+                    theta: Callable[[int], float], span: tuple[float, float] | None = None) -> list[Root]:
     """The root in each bracket by Brent's method (radians of the swept input).
 
     Parameters
     ----------
     theta : callable (sample number) -> float
         The swept input's value (radians) at a sample.
+    span : (float, float), optional
+        The swept range (radians). Where given and the closed form applies, the change
+        points in it (:func:`change_points`: a dyad's discriminant touching zero, where
+        two assembly modes meet with no dead centre) are roots too, and the brackets
+        that contain one are dropped: the mode has a corner there, and the measures'
+        sign changes about it are the corner's, located as the change point.
 
     Returns
     -------
-    list of (float, str)
-        The roots and the kind of sign change ("I", "II"), unsorted.
+    list of Root
+        The roots and the kind of sign change ("I", "II"; "II@d" a fold and "III@d" a
+        change point of dyad d, closed form), unsorted.
     """
-    found: list[tuple[float, str]] = []
+    found: list[Root] = []
+    corners: list[float] = []
+    if span is not None and poser.closed:
+        for t, d, kind in _stationary(mech, poser, base, index, *span):
+            found.append(Root(t, f"{kind}@{d}"))
+            if kind == "III":
+                corners.append(t)
+
+    def cornered(k: int) -> bool:
+        lo, hi = theta(k), theta(k + 1)
+        return any(min(lo, hi) - BRANCH_TOL <= t <= max(lo, hi) + BRANCH_TOL for t in corners)
+
     for k, (fa, fb) in zip(brackets.type_i, brackets.type_i_values):
+        if cornered(int(k)):
+            continue
         ta, tb = theta(int(k)), theta(int(k) + 1)
         ax0 = poser.pose(_along(base, index, ta))
         if ax0 is None:
@@ -242,7 +265,7 @@ def locate_brackets(mech: Mechanism, poser: Poser, base: FloatArray, index: int,
 
         r = brent(g1, ta, tb, float(fa), float(fb))
         if r is not None:
-            found.append((r, "I"))
+            found.append(Root(r, "I"))
 
     def g2(t: float) -> float:
         ax = poser.pose(_along(base, index, t))
@@ -251,33 +274,136 @@ def locate_brackets(mech: Mechanism, poser: Poser, base: FloatArray, index: int,
         return float(type_ii_measure(mech, ax))
 
     for k, (fa, fb) in zip(brackets.type_ii, brackets.type_ii_values):
+        if cornered(int(k)):
+            continue
         r = brent(g2, theta(int(k)), theta(int(k) + 1), float(fa), float(fb))
         if r is not None:
-            found.append((r, "II"))
+            found.append(Root(r, "II"))
     for k, left in zip(brackets.folds, brackets.folds_left_assembled):
-        r = _fold_between(mech, poser, base, index, theta(int(k)), theta(int(k) + 1), bool(left))
-        if r is not None:
-            found.append((r, "II"))
+        if cornered(int(k)):
+            continue
+        fold = _fold_between(mech, poser, base, index, theta(int(k)), theta(int(k) + 1), bool(left))
+        if fold is not None:
+            found.append(fold)
     return found
 
 
-def merge_located(mech: Mechanism, poser: Poser, base: FloatArray, index: int, found: list[tuple[float, str]],
+def merge_located(mech: Mechanism, poser: Poser, base: FloatArray, index: int, found: list[Root],
                   tol: float) -> list[SingularPose]:
     """Sort the roots, merge those within 1e-9 rad (type I and II together: III) and
     describe each by the analysis at the pose."""
-    found = sorted(found)
-    merged: list[tuple[float, set[str]]] = []
-    for value, kind in found:
+    found = sorted((Root(*r) for r in found), key=lambda r: (r.value, r.kind))
+    merged: list[tuple[float, set[str], FloatArray | None]] = []
+    for value, kind, axes in found:
         if merged and abs(value - merged[-1][0]) <= 1e-9:
             merged[-1][1].add(kind)
+            if merged[-1][2] is None:
+                merged[-1] = (merged[-1][0], merged[-1][1], axes)
         else:
-            merged.append((value, {kind}))
-    return [describe_singular(mech, poser, _along(base, index, v), kinds, tol) for v, kinds in merged]
+            merged.append((value, {kind}, axes))
+    return [describe_singular(mech, poser, _along(base, index, v), kinds, tol, axes) for v, kinds, axes in merged]
+
+
+class Root(NamedTuple):
+    """A located root on the swept input.
+
+    Attributes
+    ----------
+    value : float
+        The swept input, radians.
+    kind : str
+        "I", "II" (sign changes); "II@d": a fold of closed-form dyad d (its discriminant's
+        simple root), "III@d": a change point of dyad d (a double root).
+    axes : ndarray, shape (J, 3), or None
+        The pose there where the locating step solved it (a dead centre of the
+        continuation).
+    """
+
+    value: float
+    kind: str
+    axes: FloatArray | None = None
+
+
+#: The scan of :func:`change_points`: the discriminants' slopes at the multiples of this
+#: (radians), whatever the sweep's samples.
+CHANGE_SCAN = np.radians(1.0)
+
+
+def change_points(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo: float,
+                  hi: float) -> list[tuple[float, int]]:
+    """The change points of the poser's closed-form mode along the swept input in [lo, hi].
+
+    A change point is a double root of a dyad's discriminant D(t): D touches zero without
+    changing sign (two assembly modes meet, as at the flat pose of a four-bar on the
+    Grashof equality s + l = p + q, where the mode's poses have a corner and the
+    measures' sign changes about it mean nothing). D itself is known only to about
+    1e-16 near zero (its double root to 1e-8), so the double root is found as the simple
+    root of the slope dD/dt (exact to rounding: complex-step,
+    :func:`spherikin.position.closed_form.discriminant_slopes`) where the slope changes
+    from negative to positive (a local minimum) and D there is within
+    :data:`~spherikin.tolerances.DOUBLE_ROOT_TOL` of 0. The slopes are scanned at the
+    multiples of :data:`CHANGE_SCAN` covering [lo, hi] (not at the sweep's samples, so
+    that the result does not depend on them), then Brent's method to
+    :data:`LOCATE_XTOL`.
+
+    Returns
+    -------
+    list of (float, int)
+        The change points (radians) and their dyads, increasing.
+    """
+    return [(t, d) for t, d, kind in _stationary(mech, poser, base, index, lo, hi) if kind == "III"]
+
+
+def _stationary(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo: float,
+                hi: float) -> list[tuple[float, int, str]]:
+    """The change points (kind "III") of :func:`change_points`, and the folds (kind "II")
+    on either side of a local minimum of a discriminant below -DOUBLE_ROOT_TOL: two dead
+    centres so close together that samples may all miss the unassembled gap between them
+    (a four-bar just short of the Grashof equality)."""
+    plan = dyad_plan(mech)
+    if plan is None or not poser.closed or not hi >= lo:
+        return []
+    signs = tuple(poser.signs)
+    first = np.floor(lo / CHANGE_SCAN) - 1
+    grid = (first + np.arange(int(np.ceil(hi / CHANGE_SCAN) + 1 - first) + 1)) * CHANGE_SCAN
+    vec = np.repeat(np.asarray(base, dtype=float)[None], len(grid), axis=0)
+    vec[:, index] = grid
+    disc, slope = discriminant_slopes(mech, plan, vec, signs, index)
+
+    def slope_at(t: float, d: int) -> float:
+        return finite(float(discriminant_slopes(mech, plan, _along(base, index, t)[None], signs, index)[1][0, d]))
+
+    def disc_at(t: float, d: int) -> float:
+        return finite(float(discriminant_slopes(mech, plan, _along(base, index, t)[None], signs, index)[0][0, d]))
+
+    out: list[tuple[float, int, str]] = []
+    for d in range(disc.shape[-1]):
+        sl = slope[:, d]
+        with np.errstate(invalid="ignore"):
+            turns = np.nonzero((sl[:-1] < 0.0) & (sl[1:] >= 0.0))[0]
+        for k in turns:
+            a, b = float(grid[k]), float(grid[k + 1])
+            t = brent(partial(slope_at, d=d), a, b, float(sl[k]), float(sl[k + 1]))
+            if t is None:
+                continue
+            value = disc_at(t, d)
+            if abs(value) <= DOUBLE_ROOT_TOL:
+                if lo - BRANCH_TOL <= t <= hi + BRANCH_TOL and not any(abs(t - u) <= BRANCH_TOL for u, *_ in out):
+                    out.append((t, d, "III"))
+                continue
+            if value > 0.0:
+                continue
+            for u, v in ((a, t), (t, b)):
+                fold = brent(partial(disc_at, d=d), u, v, float(disc[k if u == a else k + 1, d]), value)
+                if fold is not None and lo <= fold <= hi:
+                    out.append((fold, d, "II"))
+    return sorted(out)
 
 
 def _fold_between(mech: Mechanism, poser: Poser, base: FloatArray, index: int, a: float, b: float,
-                  a_assembled: bool) -> float | None:
-    """The input dead centre (radians) between an assembled and an unassembled sample."""
+                  a_assembled: bool) -> Root | None:
+    """The input dead centre between an assembled and an unassembled sample (kind "II@d"
+    for a fold of closed-form dyad d, "II" with the pose the continuation located)."""
     if poser.closed:
         da, db = poser.discriminants(_along(base, index, a)), poser.discriminants(_along(base, index, b))
         inside, outside = (da, db) if a_assembled else (db, da)
@@ -287,30 +413,49 @@ def _fold_between(mech: Mechanism, poser: Poser, base: FloatArray, index: int, a
                 def disc(t: float, d: int = d) -> float:
                     return finite(float(poser.discriminants(_along(base, index, t))[d]))
 
-                return brent(disc, a, b, float(da[d]), float(db[d]))
+                r = brent(disc, a, b, float(da[d]), float(db[d]))
+                return None if r is None else Root(r, f"II@{d}")
         return None
     target = b if a_assembled else a
     sol = solve_pose(mech, {n: float(_along(base, index, target)[i]) for i, n in enumerate(mech.inputs)})
     if sol.dead_centre is None:
         return None
     v = sol.dead_centre.values[mech.inputs[index]]
-    return float(v) if min(a, b) - 1e-9 <= v <= max(a, b) + 1e-9 else None
+    return Root(float(v), "II", sol.dead_centre.axes) if min(a, b) - 1e-9 <= v <= max(a, b) + 1e-9 else None
 
 
-def describe_singular(mech: Mechanism, poser: Poser, values: FloatArray, kinds: set[str], tol: float) -> SingularPose:
+def describe_singular(mech: Mechanism, poser: Poser, values: FloatArray, kinds: set[str], tol: float,
+                      axes: FloatArray | None = None) -> SingularPose:
     """The located pose at input vector `values` (radians), typed by the analysis there.
 
     Parameters
     ----------
     kinds : set of str
-        The sign changes that located it ("I", "II"; both: "III").
+        The sign changes that located it ("I", "II"; both: "III"); "II@d" or "III@d"
+        (a fold or change point of closed-form dyad d): the pose is then the closed form
+        with that dyad's discriminant taken as 0 (exactly singular; the square root of a
+        discriminant of rounding size would leave the pose about 1e-8 from the fold,
+        where the measures, which grow like its square root, are above the tolerance).
+    axes : ndarray, shape (J, 3), optional
+        The pose, where the locating step solved it.
 
     Returns
     -------
     SingularPose
         ``type`` is "III" where the analysis finds type I and II together.
     """
-    ax = poser.pose(values)
+    flat = sorted(int(k.split("@")[1]) for k in kinds if "@" in k)
+    kinds = {k.split("@")[0] for k in kinds}
+    if "III" in kinds:
+        kinds = {"I", "II"}
+    plan = dyad_plan(mech) if flat and poser.closed else None
+    if axes is not None:
+        ax: FloatArray | None = axes
+    elif plan is not None:
+        ax = closed_form_links(mech, plan, np.asarray(values, dtype=float), tuple(poser.signs), flat[0])[0]
+        ax = ax if np.all(np.isfinite(ax)) else None
+    else:
+        ax = poser.pose(values)
     conditions = ""
     kind = "III" if kinds == {"I", "II"} else next(iter(kinds))
     truth = kind
@@ -329,5 +474,5 @@ def describe_singular(mech: Mechanism, poser: Poser, values: FloatArray, kinds: 
     return SingularPose(tuple(float(v) for v in values), truth, conditions, kind)
 
 
-__all__ = ["CONDITION_TOL", "LOCATE_XTOL", "Brackets", "SingularPose", "brackets_1d", "describe_singular",
-           "locate_1d", "locate_brackets", "merge_located"]
+__all__ = ["CONDITION_TOL", "LOCATE_XTOL", "Brackets", "Root", "SingularPose", "brackets_1d", "change_points",
+           "describe_singular", "locate_1d", "locate_brackets", "merge_located"]
