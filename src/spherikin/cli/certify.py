@@ -74,6 +74,12 @@ def certify_command(
         "--jobs", "-j", help="Processes that share the box queue of --input (0: one per core; the paving does "
         "not depend on it).")] = 0,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Also write the JSON to this file.")] = None,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", help="Also draw the paving (.png, .svg, .pdf): free green, singular red with the witnesses, "
+        "undecided grey, unassembled hatched.")] = None,
+    curves: Annotated[Path | None, typer.Option(
+        "--curves", help="With --plot: a map (.nc of `spherikin map` over the same two inputs) whose traced "
+        "singularity curves are drawn over the paving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help=(
         "Print one JSON object: verdict, inputs, types, min_width_deg, free, singular (box, witness), undecided, "
         "unassembled, free_fraction, seconds; with --around: around, radius, witness, limit, seconds "
@@ -91,6 +97,20 @@ def certify_command(
     held = parse_input_values(hold, mechanism, "--hold", in_degrees=True)
     if (input is None) == (around is None):
         raise InputError("give either --input NAME=LO:HI (a box) or --around NAME=DEG (a pose)")
+    if curves is not None and plot is None:
+        raise InputError("--curves draws a map's curves over the paving of --plot; give --plot too")
+    if plot is not None:
+        if around is not None:
+            raise InputError("--plot draws the paving of a box (--input), not the radius of --around")
+        from ..plot._mpl import check_format
+
+        try:
+            check_format(plot)
+        except InputError as exc:
+            raise InputError(f"--plot {str(plot)!r}: {exc.reason}") from None
+        if curves is not None and not curves.is_file():
+            raise InputError(f"--curves {str(curves)!r}: no such file")
+    traced: list[tuple[list[float], list[float], str]] = []
     if around is not None:
         centre = parse_input_values([s.strip() for s in around.split(",") if s.strip()], mechanism, "--around",
                                     in_degrees=True)
@@ -114,11 +134,23 @@ def certify_command(
     both = set(box) & set(held)
     if both:
         raise InputError(f"--hold {min(both)!r}: input given in --input too")
+    if curves is not None:  # read before the certification: a wrong map fails at once
+        from ..plot.paving import map_curves
+        from ..spec import mechanism_as_dict
+        from ..sweeps.poser import Poser
+
+        expect = {"mechanism": mechanism_as_dict(mechanism), "branch": Poser(mechanism, branch).branch,
+                  "held": held}
+        traced = map_curves(curves, list(box), expect)
     cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
                 branch=branch, jobs=jobs)
     data = cert.as_dict()
     if out is not None:
         out.write_text(_json_text(data))
+    if plot is not None:
+        from ..plot.paving import paving_figure_of
+
+        written = paving_figure_of(data, plot, traced)
     if json_out:
         print_json(data)
         return
@@ -132,6 +164,8 @@ def certify_command(
     if len(cert.singular) > 10:
         console.print(f"  ... and {len(cert.singular) - 10} more (--json lists them)", highlight=False)
     console.print(f"{cert.seconds:.2f} s", highlight=False)
+    if plot is not None:
+        console.print(f"wrote {written}", highlight=False)
 
 
 def _json_text(data: dict[str, object]) -> str:

@@ -17,6 +17,9 @@ from ._mpl import Figure, check_format, new_figure, save
 
 #: Fill colours of the kinds of box.
 COLORS = {"free": "#4caf50", "singular": "#e53935", "undecided": "#9e9e9e", "unassembled": "#e0e0e0"}
+#: the witnesses' dots and the map's curves (by type)
+WITNESS = "#7f0000"
+CURVES = {"II": "#0d47a1", "I": "#ff8f00"}
 
 
 def read_certificate(path: str | Path) -> dict[str, Any] | None:
@@ -63,10 +66,19 @@ def paving_figure(cert: dict[str, Any], curves: Sequence[tuple[list[float], list
                                    linewidth=0.3, hatch="//" if kind == "unassembled" else None))
     wx = [s["witness"][names[0]] for s in cert["singular"]]
     wy = [s["witness"][names[1]] for s in cert["singular"]] if len(names) == 2 else [0.5] * len(wx)
+    from matplotlib.lines import Line2D
+
+    handles: list[Any] = [Patch(facecolor=COLORS[k], label=k, hatch="//" if k == "unassembled" else None)
+                          for k in COLORS]
     if wx:
-        ax.plot(wx, wy, "o", color="#7f0000", markersize=2.5, label="witness")
+        ax.plot(wx, wy, "o", color=WITNESS, markersize=2.0, zorder=4)
+        handles.append(Line2D([], [], marker="o", color=WITNESS, linestyle="none", markersize=4, label="witness"))
+    drawn = set()
     for xs, ys, kind in curves:
-        ax.plot(xs, ys, "-", color="black" if kind == "II" else "#1565c0", linewidth=1.0)
+        ax.plot(xs, ys, "-", color=CURVES.get(kind, CURVES["I"]), linewidth=1.1, zorder=5)
+        drawn.add(kind if kind in CURVES else "I")
+    for kind in sorted(drawn, key=lambda k: k != "II"):
+        handles.append(Line2D([], [], color=CURVES[kind], linewidth=1.5, label=f"type {kind} curve (map)"))
     x0, x1 = cert["inputs"][names[0]]
     ax.set_xlim(x0, x1)
     ax.set_xlabel(f"{names[0]} (degrees, offset)")
@@ -78,13 +90,89 @@ def paving_figure(cert: dict[str, Any], curves: Sequence[tuple[list[float], list
     else:
         ax.set_ylim(0, 1)
         ax.set_yticks([])
-    handles = [Patch(facecolor=COLORS[k], label=k) for k in COLORS]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18 if len(names) == 2 else -0.45),
-              ncol=4, frameon=False)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1 if len(names) == 2 else -0.45),
+              ncol=4, frameon=False, fontsize=9)
     types = "+".join(cert.get("types", ["II"]))
     ax.set_title(f"certified against type {types}: {cert['verdict']}, {100 * cert['free_fraction']:.1f} % free")
     fig.tight_layout()
     return fig
+
+
+def map_curves(path: str | Path, names: Sequence[str],
+               expect: dict[str, Any] | None = None) -> list[tuple[list[float], list[float], str]]:
+    """The traced curves (degrees, type) of a map over the inputs `names`.
+
+    Parameters
+    ----------
+    path : path
+    names : sequence of str
+    expect : dict, optional
+        What the map's stored spec must say: ``mechanism`` (the file as
+        :func:`spherikin.spec.mechanism_as_dict` writes it), ``branch`` (an index) and
+        ``held`` (degrees of the inputs held): a map of another mechanism, branch or
+        slice is refused.
+
+    Raises
+    ------
+    InputError
+        (argument ``"curves"``) where the file is not a map with curves over these two
+        inputs, or differs from `expect`.
+    """
+    import xarray as xr
+
+    if len(names) != 2:
+        raise InputError(f"a map's curves are drawn over a paving of two inputs, this one has {len(names)}",
+                         "curves", value=str(path))
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError):
+        raise InputError("not a NetCDF dataset of spherikin map", "curves", value=str(path)) from None
+    with ds:
+        need = ["curve_id", "curve_type"] + [f"curve_{n}" for n in names]
+        missing = [v for v in need if v not in ds.variables]
+        if missing:
+            has = sorted(str(v)[len("curve_"):] for v in ds.variables
+                         if str(v).startswith("curve_") and v not in ("curve_id", "curve_type"))
+            raise InputError(f"no traced curves over {' and '.join(names)} in this file (missing "
+                             f"{', '.join(missing)}; its curves are over: {', '.join(has) or 'none'})",
+                             "curves", value=str(path))
+        if expect:
+            _check_spec(ds.attrs, expect, str(path))
+        ids = ds["curve_id"].values
+        out = []
+        for cid in sorted(set(ids.tolist())):
+            sel = ids == cid
+            out.append((ds[f"curve_{names[0]}"].values[sel].tolist(), ds[f"curve_{names[1]}"].values[sel].tolist(),
+                        str(ds["curve_type"].values[sel][0])))
+    return out
+
+
+def _check_spec(attrs: Any, expect: dict[str, Any], path: str) -> None:
+    try:
+        spec = json.loads(str(attrs.get("spec", "")))
+    except ValueError:
+        spec = None
+    if not isinstance(spec, dict):
+        raise InputError("a dataset without the spec of spherikin map", "curves", value=path)
+    if "mechanism" in expect and spec.get("mechanism") != expect["mechanism"]:
+        raise InputError("a map of another mechanism (its stored file differs from this one)", "curves", value=path)
+    if "branch" in expect and int(attrs.get("branch", -1)) != int(expect["branch"]):
+        raise InputError(f"a map of assembly branch {attrs.get('branch')}, this paving is of branch "
+                         f"{expect['branch']}", "curves", value=path)
+    if "held" in expect:
+        got = {k: float(v) for k, v in (spec.get("held") or {}).items()}
+        want = {k: float(v) for k, v in expect["held"].items() if k in got or float(v) != 0.0}
+        if set(got) - set(want) or any(abs(got.get(k, 0.0) - v) > 1e-9 for k, v in want.items()):
+            raise InputError(f"a map holding {got or 'nothing'} (degrees), this paving holds {want or 'nothing'}",
+                             "curves", value=path)
+
+
+def paving_figure_of(cert: dict[str, Any], out: str | Path,
+                     curves: Sequence[tuple[list[float], list[float], str]] = ()) -> Path:
+    """Write the figure of a certificate (its JSON as a dict) to `out`, with curves
+    (:func:`map_curves`) over it."""
+    check_format(out)
+    return save(paving_figure(cert, curves), out)
 
 
 def write_paving_figure(path: str | Path, out: str | Path, curves_from: str | Path | None = None) -> Path:
@@ -101,19 +189,8 @@ def write_paving_figure(path: str | Path, out: str | Path, curves_from: str | Pa
     cert = read_certificate(path)
     if cert is None:
         raise InputError("not the JSON of spherikin certify", "data", value=str(path))
-    curves: list[tuple[list[float], list[float], str]] = []
-    if curves_from is not None:
-        import xarray as xr
-
-        names = list(cert["inputs"])
-        with xr.open_dataset(curves_from) as ds:
-            ids = ds["curve_id"].values
-            for cid in sorted(set(ids.tolist())):
-                sel = ids == cid
-                curves.append((ds[f"curve_{names[0]}"].values[sel].tolist(),
-                               ds[f"curve_{names[1]}"].values[sel].tolist(), str(ds["curve_type"].values[sel][0])))
-    check_format(out)
-    return save(paving_figure(cert, curves), out)
+    curves = [] if curves_from is None else map_curves(curves_from, list(cert["inputs"]))
+    return paving_figure_of(cert, out, curves)
 
 
-__all__ = ["COLORS", "paving_figure", "read_certificate", "write_paving_figure"]
+__all__ = ["COLORS", "map_curves", "paving_figure", "paving_figure_of", "read_certificate", "write_paving_figure"]
