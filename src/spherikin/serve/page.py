@@ -94,7 +94,9 @@ _SCRIPT = r"""
       .catch(function (e) { return {ok: false, status: 0, data: {error: "no answer from the server: " + e}}; })
       .finally(function () { pending -= 1; });
   }
-  function say(text) { $("message").textContent = text || ""; }
+  var said = "";  // what the message is about: "mechanism" or "pose"
+  function say(text, about) { $("message").textContent = text || ""; said = text ? about : ""; }
+  function unsay(about) { if (said === about) { say(""); } }
   function fmt(x, d) { return x === null || x === undefined ? "—" : (+x).toFixed(d); }
   function download(name, type, text) {
     var a = document.createElement("a");
@@ -164,7 +166,7 @@ _SCRIPT = r"""
   }
   function load(body, fam) {
     return api("/api/mechanism", body).then(function (r) {
-      if (!r.ok) { say(r.data.error); return false; }
+      if (!r.ok) { say(r.data.error, "mechanism"); return false; }
       say("");
       var info = r.data, same = cur.info && cur.info.inputs.join() === info.inputs.join() && fam && cur.family === fam;
       cur.info = info; cur.text = info.text; cur.family = fam || null;
@@ -186,7 +188,7 @@ _SCRIPT = r"""
     cur.map = null;
     if (!info.map) { Plotly.purge(div); div.style.display = "none"; return Promise.resolve(); }
     return api("/api/map", {mechanism: cur.text}).then(function (r) {
-      if (!r.ok) { say(r.data.error); return; }
+      if (!r.ok) { say(r.data.error, "map"); return; }
       if (cur.text !== info.text) { return; }
       cur.map = r.data;
       div.style.display = "block";
@@ -218,8 +220,8 @@ _SCRIPT = r"""
     var mine = ++seq;
     api("/api/pose", body).then(function (r) {
       if (text !== cur.text || mine !== seq) { return; }
-      if (!r.ok) { say(r.data.error); return; }
-      say("");
+      if (!r.ok) { say(r.data.error, "pose"); return; }
+      unsay("pose");
       return show(r.data);
     }).finally(function () {
       busy = false;
@@ -272,7 +274,7 @@ _SCRIPT = r"""
   $("upload").addEventListener("change", function () {
     var f = $("upload").files[0];
     if (!f) { return; }
-    if (f.size > MAX_UPLOAD) { say(f.name + ": larger than " + MAX_UPLOAD + " bytes"); return; }
+    if (f.size > MAX_UPLOAD) { say(f.name + ": larger than " + MAX_UPLOAD + " bytes", "mechanism"); return; }
     f.text().then(function (text) {
       load({mechanism: text}).then(function (ok) {
         if (ok) { dimsPanel(null); addOption("file:" + f.name, f.name + " (file)"); $("picker").value = "file:" + f.name; }
