@@ -5,10 +5,19 @@ The Dataset (docs/json.md, "design"): one dimension per design parameter
 X ``free_range_X`` (the singularity-free range around the design's file pose),
 ``singular_count_X``, ``full_turn_X``; where present, ``widest_free`` and
 ``widest_free_ii`` over the parameters and ``input`` (the widest free intervals
-anywhere in the swept range). Each of these that holds a value is one panel: a heatmap
-over two parameters, a curve over one. The best design of each range is starred; designs
-that are not valid mechanisms are grey, designs not computed (an interrupted run) hatched,
-full turns ringed.
+anywhere in the swept range). A family's design (``spherikin design FAMILY --dim``) adds
+``certified_widest_free_ii`` (with ``--certify``), ``min_transmission`` and
+``inverse_condition``. Each of these that holds a value is one panel: a heatmap over two
+parameters, a curve over one. The best design of each range is starred; designs that are
+not valid mechanisms are grey, designs not computed (an interrupted run) hatched, full
+turns ringed (outlined, dashed, on a grid of more than :data:`RING_LIMIT` designs). On a
+four-bar's heatmaps the borders between its Grashof classes (``grashof_class``) are
+drawn along the cells' edges, each class named where it has room.
+
+Where two objectives are recorded (``min_transmission`` and ``widest_free_ii`` or
+``widest_free``), the last panels are their Pareto fronts (:func:`pareto_front`), one per
+widest interval recorded, against ``min_transmission``: every valid design a point,
+coloured by its Grashof class, the designs no other beats in both joined by a step line.
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -29,16 +39,25 @@ from ..errors import InputError
 from ._mpl import new_figure
 
 INVALID_GREY = "#bdbdbd"
+#: Full turns are ringed on grids of at most this many designs, outlined on larger ones.
+RING_LIMIT = 200
+#: The Grashof classes' colours on the Pareto panel.
+CLASS_COLORS = {"crank-rocker": "#1f77b4", "double-crank": "#2ca02c", "double-rocker": "#d62728",
+                "rocker-crank": "#9467bd", "triple-rocker": "#ff7f0e", "change point": "#000000"}
 #: Quantities drawn, in order: the variable's name (``{X}``: a swept input), the panel's title.
 QUANTITIES = (
     ("widest_free", "widest singularity-free interval of {X}"),
     ("widest_free_{X}", "widest singularity-free interval of {X}"),
     ("widest_free_ii", "widest interval of {X} free of type II"),
     ("widest_free_ii_{X}", "widest interval of {X} free of type II"),
+    ("certified_widest_free_ii", "widest interval of {X} proved free of type II"),
     ("free_range_{X}", "singularity-free range of {X} about the file's pose"),
     ("singular_count_{X}", "singular poses of {X} in the swept range"),
+    # over the designs only (no input): drawn once
+    ("min_transmission", "smallest transmission margin (distance from a dead centre)"),
+    ("inverse_condition", "1 / condition number at the file pose"),
 )
-RANGE_PREFIXES = ("widest_free", "free_range")
+RANGE_PREFIXES = ("widest_free", "free_range", "certified_widest")
 
 
 def is_design(ds: Any) -> bool:
@@ -87,14 +106,22 @@ class Panel:
     def is_count(self) -> bool:
         return self.var.startswith("singular_count")
 
+    @property
+    def units(self) -> str:
+        return "" if self.var == "inverse_condition" else "°"
+
 
 def panels(ds: Any) -> list[Panel]:
     """Each recorded quantity of each input with a finite value, in the order of :data:`QUANTITIES`
     per input. A variable over the parameters and ``input`` gives one panel per input."""
     params = parameters(ds)
     out: list[Panel] = []
-    for x in _inputs(ds):
+    inputs = _inputs(ds)
+    for x in [*inputs, ""]:
         for pattern, title in QUANTITIES:
+            once = "{X}" not in pattern and "{X}" not in title
+            if once != (x == ""):
+                continue
             name = pattern.format(X=x)
             if name not in ds.data_vars:
                 continue
@@ -158,12 +185,13 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
     if not found:
         raise InputError("the design dataset holds no computed value to draw (no free range, widest interval "
                          "or singular count)")
+    fronts = [f for f in (_pareto_data(ds, w) for w in ("widest_free_ii", "widest_free")) if f is not None]
     coords = [np.asarray(ds[p].values, dtype=float) for p in params]
     shape = tuple(len(c) for c in coords)
     valid = _mask(ds, "valid", shape, params)
     computed = _mask(ds, "computed", shape, params)
     groups: list[list[Panel]] = []
-    inputs = list(dict.fromkeys(p.input for p in found))
+    inputs = list(dict.fromkeys(p.input for p in found if p.input))
     if len(params) == 2:
         groups = [[p] for p in found]
     else:  # one panel per quantity, a curve per input
@@ -171,7 +199,7 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
         for p in found:
             by_pattern.setdefault(p.pattern, []).append(p)
         groups = list(by_pattern.values())
-    n = len(groups)
+    n = len(groups) + len(fronts)
     ncols = 1 if n == 1 else (2 if n <= 6 else 3)
     nrows = math.ceil(n / ncols)
     width = 9.0 if ncols <= 2 else 12.0
@@ -179,45 +207,51 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
     fig = fig or new_figure((width, height))
     name = ds.attrs.get("mechanism") or ""
     fig.suptitle(f"{name}: design sweep" if name else "design sweep", fontsize=13, y=1 - 0.12 / height)
-    grid = fig.add_gridspec(nrows, ncols, left=0.09 if ncols == 1 else 0.08, right=0.97, top=1 - 0.95 / height,
+    grid = fig.add_gridspec(nrows, ncols, left=0.09 if ncols == 1 else 0.08, right=0.955, top=1 - 0.95 / height,
                             bottom=1.0 / height, hspace=0.62 if len(params) == 2 else 0.6,
                             wspace=0.45 if len(params) == 2 else 0.28)
     full_any = False
+    classes = _classes(ds, params) if len(params) == 2 else None
+    borders_any = False
     for k, group in enumerate(groups):
         ax = fig.add_subplot(grid[k // ncols, k % ncols])
         if len(params) == 2:
             (panel,) = group
             full = _full_turns(ds, panel, params, computed)
-            full_any |= full is not None and bool(full.any())
             best = None if panel.is_count else _best(panel.values)
-            _heatmap(fig, ax, coords, params, panel.values, panel.is_count, valid, computed, full, best)
+            full_any |= _heatmap(fig, ax, coords, params, panel.values, panel.is_count, valid, computed, full, best,
+                     "degrees" if panel.units else "", classes)
+            if classes is not None:
+                borders_any |= _class_borders(ax, coords, classes)
             title = "\n".join(textwrap.wrap(panel.title, 52 if ncols <= 2 else 40))
             if best is not None:
                 where = ", ".join(f"{p} = {c[i]:g}" for p, c, i in zip(params, coords, best))
-                title += f"\nlargest {panel.values[best]:.4g}° at {where}"
+                title += f"\nlargest {panel.values[best]:.4g}{panel.units} at {where}"
         else:
             bests = []
             for panel in group:
                 full = _full_turns(ds, panel, params, computed)
                 full_any |= full is not None and bool(full.any())
-                j = inputs.index(panel.input)
+                j = inputs.index(panel.input) if panel.input in inputs else 0
                 best = _curve(ax, coords[0], panel, j, valid, computed, full)
                 if best is not None:
-                    bests.append(f"{panel.input + ' ' if len(inputs) > 1 else ''}{panel.values[best]:.4g}° "
-                                 f"at {coords[0][best[0]]:g}")
+                    bests.append(f"{panel.input + ' ' if len(inputs) > 1 else ''}{panel.values[best]:.4g}"
+                                 f"{panel.units} at {coords[0][best[0]]:g}")
             _shade(ax, coords[0], valid, computed)
             ax.set_xlabel(f"{params[0]} (degrees)", fontsize=9)
-            ax.set_ylabel("poses" if group[0].is_count else "degrees", fontsize=9)
+            ax.set_ylabel("poses" if group[0].is_count else (group[0].units and "degrees"), fontsize=9)
             if group[0].is_count:
                 finite = np.concatenate([p.values[np.isfinite(p.values)] for p in group])
                 ax.set_ylim(finite.min() - 0.6, finite.max() + 0.6)
                 ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-            one = group[0].pattern.format(X=group[0].input) if len(inputs) == 1 else \
+            one = group[0].title if len(inputs) == 1 or not group[0].input else \
                 group[0].pattern.replace(" of {X}", "").replace("{X}", "each input")
             title = "\n".join(textwrap.wrap(one, 52 if ncols <= 2 else 40))
             if bests:
                 title += "\nlargest " + ", ".join(bests)
         ax.set_title(title, fontsize=9)
+    for k, front in enumerate(fronts, start=len(groups)):
+        _pareto_panel(fig.add_subplot(grid[k // ncols, k % ncols]), *front)
     handles: list[Any] = []
     if len(params) == 1 and len(inputs) > 1:
         for j, x in enumerate(inputs):
@@ -226,8 +260,15 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
     if any(not p.is_count for p in found):
         handles.append(Line2D([], [], ls="", marker="*", ms=11, mfc="white", mec="black", label="best design"))
     if full_any:
-        handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="none", mec="black", mew=1.2,
-                              label="a full turn, no singularity"))
+        if len(params) == 2 and int(np.prod(shape)) > RING_LIMIT:
+            handles.append(Line2D([], [], color="black", ls=(0, (3, 2)), lw=1.2,
+                                  label="border of the full turns" + (" (where no class border)" if borders_any
+                                                                       else "")))
+        else:
+            handles.append(Line2D([], [], ls="", marker="o", ms=7, mfc="none", mec="black", mew=1.2,
+                                  label="a full turn" if "full_turn" in ds else "a full turn, no singularity"))
+    if borders_any:
+        handles.append(Line2D([], [], color="black", lw=2.0, label="Grashof class border"))
     if (computed & ~valid).any():
         handles.append(Patch(color=INVALID_GREY, label="not a valid mechanism"))
     if (~computed).any():
@@ -239,17 +280,35 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
 
 
 def _full_turns(ds: Any, panel: Panel, params: list[str], computed: np.ndarray) -> np.ndarray | None:
-    """Where the input turns fully without a singularity (for the ranges' panels)."""
+    """Where the input turns fully (for the ranges' panels): ``full_turn_X`` (no singular
+    pose) of the joint-axis form; a family's ``full_turn`` (no type II pose) on its type
+    II-free panels, ``certified_full_turn`` on the certified one."""
     name = f"full_turn_{panel.input}"
-    if panel.is_count or name not in ds.data_vars:
+    if panel.is_count or not panel.input or not panel.var.startswith(RANGE_PREFIXES):
         return None
-    return np.asarray(ds[name].transpose(*params).values, dtype=bool) & computed
+    if name in ds.data_vars:
+        var = ds[name]
+    elif "full_turn" in ds.data_vars and "input" in ds["full_turn"].dims:  # a family's design
+        labels = [str(v) for v in ds["input"].values]
+        if panel.input not in labels:
+            return None
+        if not panel.var.startswith(("widest_free_ii", "certified")):  # a full turn of type II only
+            return None
+        var = ds["full_turn"].isel(input=labels.index(panel.input))
+    else:
+        return None
+    if panel.var.startswith("certified") and "certified_full_turn" in ds.data_vars:
+        var = ds["certified_full_turn"].isel(input=[str(v) for v in ds["input"].values].index(panel.input))
+    return np.asarray(var.transpose(*params).values, dtype=bool) & computed
 
 
 def _heatmap(fig: Figure, ax: Any, coords: list[np.ndarray], params: list[str], values: np.ndarray,
              is_count: bool, valid: np.ndarray, computed: np.ndarray, full: np.ndarray | None,
-             best: tuple[int, ...] | None) -> None:
+             best: tuple[int, ...] | None, units: str = "degrees", classes: np.ndarray | None = None) -> bool:
+    """One heatmap; True where full turns are drawn (ringed, or outlined where no class
+    border runs)."""
     x, y = coords
+    drew = False
     shown = np.where(valid & computed, values, np.nan)
     if is_count:
         finite = shown[np.isfinite(shown)]
@@ -262,7 +321,8 @@ def _heatmap(fig: Figure, ax: Any, coords: list[np.ndarray], params: list[str], 
     else:
         mesh = ax.pcolormesh(x, y, shown.T, shading="nearest", cmap="viridis")
         cbar = fig.colorbar(mesh, ax=ax, fraction=0.06, pad=0.03)
-        cbar.set_label("degrees", fontsize=8)
+        if units:
+            cbar.set_label(units, fontsize=8)
     cbar.ax.tick_params(labelsize=8)
     invalid = np.where(computed & ~valid, 1.0, np.nan)
     if np.isfinite(invalid).any():
@@ -272,15 +332,159 @@ def _heatmap(fig: Figure, ax: Any, coords: list[np.ndarray], params: list[str], 
         for i, j in zip(*np.nonzero(~computed)):
             ax.add_patch(Rectangle((ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j], facecolor="white",
                                    edgecolor="#777777", hatch="///", lw=0))
-    if full is not None and full.any():
+    if full is not None and full.any() and full.size > RING_LIMIT:
+        ex, ey = _edges(x), _edges(y)
+        segments = _border_segments(ex, ey, np.where(full, "full", ""), skip_empty=False)
+        if classes is not None:  # where a class border runs, it is drawn instead
+            drawn = {tuple(map(tuple, seg)) for seg in _border_segments(ex, ey, classes, skip_empty=True)}
+            segments = [seg for seg in segments if tuple(map(tuple, seg)) not in drawn]
+        ax.add_collection(LineCollection(segments, colors="white", linewidths=2.6, zorder=3.5))
+        ax.add_collection(LineCollection(segments, colors="black", linewidths=1.2, linestyles=(0, (3, 2)),
+                                         zorder=3.6))
+        drew = bool(segments)
+    elif full is not None and full.any():
+        drew = True
         i, j = np.nonzero(full)  # a ring that reads on any colour: black under white
         ax.plot(x[i], y[j], ls="", marker="o", ms=7, mfc="none", mec="black", mew=2.6)
         ax.plot(x[i], y[j], ls="", marker="o", ms=7, mfc="none", mec="white", mew=1.2)
     if best is not None:
-        ax.plot([x[best[0]]], [y[best[1]]], ls="", marker="*", ms=15, mfc="white", mec="black", mew=1.0, clip_on=False)
+        ax.plot([x[best[0]]], [y[best[1]]], ls="", marker="*", ms=15, mfc="white", mec="black", mew=1.0, clip_on=False,
+                zorder=5)
     ax.set_xlabel(f"{params[0]} (degrees)", fontsize=9)
     ax.set_ylabel(f"{params[1]} (degrees)", fontsize=9)
     ax.tick_params(labelsize=8)
+    return drew
+
+
+def _classes(ds: Any, params: list[str]) -> np.ndarray | None:
+    """The Grashof class of each valid, computed design ("" elsewhere), or None where the
+    dataset records none (not a four-bar)."""
+    if "grashof_class" not in ds.data_vars:
+        return None
+    cls = np.asarray(ds["grashof_class"].transpose(*params).values).astype(str).astype(object)
+    shape = cls.shape
+    ok = _mask(ds, "valid", shape, params) & _mask(ds, "computed", shape, params)
+    cls = np.where(ok, cls, "")
+    return cls if (cls != "").any() else None
+
+
+def _border_segments(ex: np.ndarray, ey: np.ndarray, labels: np.ndarray,
+                     skip_empty: bool) -> list[list[tuple[float, float]]]:
+    """The edges between neighbouring cells (edges `ex`, `ey`) whose labels differ; with
+    `skip_empty`, only where both are labelled (a class border, not an invalid design's)."""
+    out: list[list[tuple[float, float]]] = []
+    nx, ny = labels.shape
+    for i in range(nx):
+        for j in range(ny):
+            for di, dj in ((1, 0), (0, 1)):
+                k, m = i + di, j + dj
+                if k >= nx or m >= ny:
+                    continue
+                a, b = labels[i, j], labels[k, m]
+                if a == b or (skip_empty and (a == "" or b == "")):
+                    continue
+                if di:
+                    out.append([(ex[k], ey[j]), (ex[k], ey[j + 1])])
+                else:
+                    out.append([(ex[i], ey[m]), (ex[i + 1], ey[m])])
+    return out
+
+
+def _class_borders(ax: Any, coords: list[np.ndarray], classes: np.ndarray) -> bool:
+    """Draw the borders between Grashof classes and name each class where it has room;
+    False where there is no border."""
+    from scipy import ndimage
+
+    x, y = coords
+    ex, ey = _edges(x), _edges(y)
+    segments = _border_segments(ex, ey, classes, skip_empty=True)
+    if segments:
+        ax.add_collection(LineCollection(segments, colors="white", linewidths=3.2, zorder=3.2))
+        ax.add_collection(LineCollection(segments, colors="black", linewidths=1.4, zorder=3.3))
+    for name in sorted(set(classes.ravel().tolist()) - {""}):
+        regions, count = ndimage.label(classes == name)
+        if not count:
+            continue
+        sizes = np.bincount(regions.ravel())[1:]
+        largest = regions == (int(np.argmax(sizes)) + 1)
+        depth = ndimage.distance_transform_edt(np.pad(largest, 1))[1:-1, 1:-1]
+        if sizes.max() < 6 or depth.max() < 1.5:
+            continue  # too small to hold a name (the change points: a line of cells)
+        i, j = np.unravel_index(int(np.argmax(depth)), depth.shape)
+        ax.text(x[i], y[j], name, ha="center", va="center", fontsize=7, zorder=4,
+                bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+    return bool(segments)
+
+
+def pareto_front(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which points no other beats in both (both maximised): True where no point has
+    ``a' >= a`` and ``b' >= b`` with one of them strictly; NaN points are never on it.
+
+    Sorted by `a` descending (ties by `b` descending), a point is on the front where its
+    `b` exceeds every `b` before it."""
+    a = np.asarray(a, float).ravel()
+    b = np.asarray(b, float).ravel()
+    ok = np.isfinite(a) & np.isfinite(b)
+    out = np.zeros(a.shape, bool)
+    idx = np.nonzero(ok)[0]
+    order = idx[np.lexsort((-b[idx], -a[idx]))]
+    top = -np.inf
+    for k in order:
+        if b[k] > top:
+            out[k] = True
+            top = b[k]
+    return out
+
+
+def _pareto_data(ds: Any, widest: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, str] | None:
+    """The two objectives of each valid design (`widest`, the smallest over the inputs;
+    ``min_transmission``), its Grashof class, flattened, and the x-axis's label; None where
+    either objective is not recorded."""
+    if widest not in ds.data_vars or "min_transmission" not in ds.data_vars:
+        return None
+    w = ds[widest]
+    if "input" in w.dims:
+        w = w.min("input", skipna=False)
+    a = np.asarray(w.values, float).ravel()
+    b = np.asarray(ds["min_transmission"].transpose(*w.dims).values, float).ravel()
+    ok = np.ones(a.shape, bool)
+    for var in ("valid", "computed"):
+        if var in ds.data_vars:
+            ok &= np.asarray(ds[var].transpose(*w.dims).values, bool).ravel()
+    if not (ok & np.isfinite(a) & np.isfinite(b)).any():
+        return None
+    cls = (np.asarray(ds["grashof_class"].transpose(*w.dims).values).astype(str).ravel()
+           if "grashof_class" in ds.data_vars else np.full(a.shape, ""))
+    a, b = np.where(ok, a, np.nan), np.where(ok, b, np.nan)
+    inputs = [str(v) for v in ds["input"].values] if "input" in ds.coords else []
+    what = "type II-free" if widest == "widest_free_ii" else "singularity-free"
+    label = f"widest {what} interval of " + (inputs[0] if len(inputs) == 1 else "the inputs (smallest)")
+    return a, b, cls, label
+
+
+def _pareto_panel(ax: Any, a: np.ndarray, b: np.ndarray, cls: np.ndarray, label: str) -> None:
+    """The Pareto front of the two objectives (see the module)."""
+    ok = np.isfinite(a) & np.isfinite(b)
+    names = sorted(set(cls[ok].tolist()))
+    for name in names:
+        m = ok & (cls == name)
+        ax.scatter(a[m], b[m], s=12, color=CLASS_COLORS.get(name, "#7f7f7f"), alpha=0.55, lw=0,
+                   label=name or "designs", zorder=2)
+    front = pareto_front(a, b)
+    order = np.argsort(a[front])
+    fa, fb = a[front][order], b[front][order]
+    ax.step(fa, fb, where="pre", color="crimson", lw=1.4, zorder=3)
+    ax.scatter(fa, fb, s=26, facecolors="none", edgecolors="crimson", lw=1.2, zorder=4,
+               label=f"Pareto front ({len(fa)})")
+    ax.set_xlabel(f"{label} (degrees)", fontsize=9)
+    ax.set_ylabel("min transmission (degrees)", fontsize=9)
+    title = "Pareto front: the designs no other beats in both"
+    if len(fa) == 1:
+        title += f"\none design is best in both: {fa[0]:.4g}°, {fb[0]:.4g}°"
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, color="#eeeeee")
+    ax.tick_params(labelsize=8)
+    ax.legend(fontsize=7, loc="best", framealpha=0.85)
 
 
 def _edges(c: np.ndarray) -> np.ndarray:
