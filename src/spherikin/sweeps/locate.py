@@ -393,11 +393,27 @@ def _stationary(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo:
                 continue
             if value > 0.0:
                 continue
-            for u, v in ((a, t), (t, b)):
-                fold = brent(partial(disc_at, d=d), u, v, float(disc[k if u == a else k + 1, d]), value)
+            for side in (-1.0, 1.0):
+                fold = _outward(partial(disc_at, d=d), t, value, side)
                 if fold is not None and lo <= fold <= hi:
                     out.append((fold, d, "II"))
     return sorted(out)
+
+
+def _outward(fun: Callable[[float], float], t: float, value: float, side: float) -> float | None:
+    """The root of `fun` (negative at t) nearest t on one side: the step out is doubled
+    from :data:`CHANGE_SCAN` until `fun` is positive, then Brent's method."""
+    width = CHANGE_SCAN / 64.0
+    while width <= np.pi:
+        u = t + side * width
+        try:
+            fu = fun(u)
+        except Unassembled:
+            return None
+        if fu > 0.0:
+            return brent(fun, min(t, u), max(t, u), value if side > 0 else fu, fu if side > 0 else value)
+        width *= 2.0
+    return None
 
 
 def _fold_between(mech: Mechanism, poser: Poser, base: FloatArray, index: int, a: float, b: float,
