@@ -349,6 +349,86 @@ def cli_path_lines(sweep: dict[str, Any], grid: dict[str, Any]) -> list[str]:
     return lines
 
 
+def bench_serve(moves: int = 100) -> list[dict[str, Any]]:
+    """Server time of a slider move of ``spherikin serve``.
+
+    A drag of the first input in 0.5 degree steps (``moves`` requests, each pose solved
+    from the file's pose on its branch, as the page asks): per mechanism the time of the
+    handler's work (``/api/pose``: solve, analyse, draw, encode the JSON) and the round
+    trip of the HTTP request to a uvicorn server on 127.0.0.1 (the server's time plus the
+    local client's). Median, 90th percentile and maximum, milliseconds.
+    """
+    import json
+    import statistics
+    import threading
+    import urllib.request
+
+    import uvicorn
+
+    from spherikin.serve import core, listen
+    from spherikin.serve.app import create_app
+
+    sock = listen("127.0.0.1", 0)
+    port = sock.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(create_app(), log_level="warning", access_log=False, lifespan="off"))
+    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+
+    def post(path: str, body: dict[str, Any]) -> bytes:
+        req = urllib.request.Request(f"http://127.0.0.1:{port}{path}", data=json.dumps(body).encode(),
+                                     headers={"Content-Type": "application/json"}, method="POST")
+        with urllib.request.urlopen(req, timeout=300) as r:
+            return r.read()
+
+    def stats(ms: list[float]) -> dict[str, float]:
+        q = sorted(ms)
+        return {"median": statistics.median(q), "p90": q[int(0.9 * (len(q) - 1))], "max": q[-1]}
+
+    rows = []
+    try:
+        for name, target in (("four-bar", 50.0), ("3-rrr", 100.0), ("5r", None)):
+            info = json.loads(post("/api/mechanism", {"mechanism": name}))
+            mech = core.mechanism(info["text"])
+            first = mech.inputs[0]
+            values = [0.5 * (k + 1) for k in range(moves)]
+            for v in values[:5]:  # kernels loaded, caches filled
+                post("/api/pose", {"mechanism": info["text"], "inputs": {first: v}, "view": info["view"]})
+            work, cpu, trip = [], [], []
+            for v in values:
+                t0, c0 = time.perf_counter(), time.thread_time()
+                json.dumps(core.pose(mech, {first: v}, None, info["view"]), allow_nan=False)
+                work.append(1e3 * (time.perf_counter() - t0))
+                cpu.append(1e3 * (time.thread_time() - c0))
+            for v in values:
+                t0 = time.perf_counter()
+                post("/api/pose", {"mechanism": info["text"], "inputs": {first: v}, "view": info["view"]})
+                trip.append(1e3 * (time.perf_counter() - t0))
+            rows.append({"name": name, "moves": moves, "target": target, "work": stats(work), "cpu": stats(cpu),
+                         "trip": stats(trip)})
+    finally:
+        server.should_exit = True
+        thread.join(timeout=30)
+    return rows
+
+
+def serve_lines(rows: list[dict[str, Any]]) -> list[str]:
+    lines = ["## spherikin serve: a slider move", "", f"Load average: {os.getloadavg()}.", "",
+             ("| mechanism | moves | handler's CPU time: median / p90 / max | handler's wall time: median / p90 / max | "
+              "HTTP round trip: median / p90 / max | target | verdict (p90 round trip) |"),
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        c, w, t = r["cpu"], r["work"], r["trip"]
+        target = r["target"]
+        lines.append(f"| {r['name']} | {r['moves']} | {c['median']:.1f} / {c['p90']:.1f} / {c['max']:.1f} ms | "
+                     f"{w['median']:.1f} / {w['p90']:.1f} / {w['max']:.1f} ms | "
+                     f"{t['median']:.1f} / {t['p90']:.1f} / {t['max']:.1f} ms | "
+                     f"{f'< {target:g} ms' if target else '(none)'} | "
+                     f"{verdict(t['p90'], target, higher=False) if target else ''} |")
+    return lines + [""]
+
+
 def machine() -> str:
     def sh(cmd: list[str]) -> str:
         try:
@@ -372,7 +452,11 @@ def verdict(value: float, target: float, higher: bool = True) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true", help="small sizes (a smoke test)")
+    parser.add_argument("--serve", action="store_true", help="only the slider moves of spherikin serve (printed)")
     args = parser.parse_args()
+    if args.serve:
+        print("\n".join(serve_lines(bench_serve(30 if args.quick else 100))))
+        return
     n4, n3, side, nb = (20_000, 5_000, 100, 500) if args.quick else (2_000_000, 200_000, 1000, 5_000)
     header = machine()
     fb = bench_four_bar(n4)
