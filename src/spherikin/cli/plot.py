@@ -25,7 +25,7 @@ def _plot_package():  # type: ignore[no-untyped-def]
 
 @app.command("plot")
 def plot_command(
-    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep`, `map` or `design`.")],
+    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep`, `map`, `design` or `workspace`.")],
     out: Annotated[Path, typer.Option(
         "--out", "-o", help="Output file; the format is its suffix: .png, .svg, .pdf; - writes PNG to standard output.")],
     input: Annotated[
@@ -45,7 +45,8 @@ def plot_command(
     ] = None,
 ) -> None:
     """Draw a mechanism at a pose (links as great-circle arcs, labelled poles, singularity badge),
-    or the map / sweep / design figure of a dataset."""
+    or the map / sweep / design figure of a dataset, or a workspace file's polar tilt-and-torsion maps and sphere
+    view (`spherikin workspace`)."""
     if is_stdout(out):  # --out -: the figure as PNG bytes on standard output, nothing else there
         with standard_output(".png") as tmp:
             _plot(mech, tmp, input, view, kennedy, measure, submechanism)
