@@ -22,6 +22,7 @@ import math
 from typing import Any
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from numpy.typing import NDArray
 
 from ..errors import InputError
@@ -35,9 +36,57 @@ KAPPA_LEVELS = (1.5, 2.0, 3.0, 5.0, 10.0, 30.0)
 #: Those of the small maps.
 SMALL_LEVELS = (2.0, 5.0, 20.0)
 CMAP = "viridis"
+#: Colours of the dexterity scale: steps of 0.05 in 1/kappa. A stepped scale keeps the
+#: figure's PNG small (large areas of one colour) and reads as bands of equal dexterity.
+CMAP_LEVELS = 20
+
+
+def _cmap() -> Any:
+    from matplotlib import colormaps
+
+    return colormaps[CMAP].resampled(CMAP_LEVELS)
 UNREACHED = "#d9d9d9"
 CURVE_COLORS = {"II": TYPE_COLORS["II"], "I": TYPE_COLORS["I"]}
 POINT_COLOR = TYPE_COLORS["III"]
+
+
+#: Colours of the PNG's palette (:class:`PaletteCanvas`).
+PALETTE = 256
+
+
+class PaletteCanvas(FigureCanvasAgg):
+    """An Agg canvas whose PNG has an adaptive palette of :data:`PALETTE` colours (no
+    dithering) instead of RGBA: the workspace figure's many maps would otherwise make a
+    PNG of about a megabyte; with the stepped dexterity scale the palette loses nothing
+    visible and the file is about a quarter of the size. Other formats are Agg's."""
+
+    def print_png(self, filename_or_obj: Any, *, metadata: dict[str, str] | None = None,
+                  pil_kwargs: dict[str, Any] | None = None, **_ignored: Any) -> None:
+        import io
+
+        from PIL import Image
+
+        raw = io.BytesIO()
+        super().print_png(raw, metadata=metadata, pil_kwargs=pil_kwargs)
+        raw.seek(0)
+        with Image.open(raw) as img:
+            rgb = img.convert("RGB")
+        # the palette: the dexterity scale's colours exactly, the rest median-cut from the image
+        scale = [tuple(round(255 * c) for c in _cmap()(k / (CMAP_LEVELS - 1))[:3]) for k in range(CMAP_LEVELS)]
+        adaptive = rgb.quantize(PALETTE - len(scale), method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        rest = adaptive.getpalette()[: 3 * (PALETTE - len(scale))]  # type: ignore[index]
+        palette = Image.new("P", (1, 1))
+        palette.putpalette([v for c in scale for v in c] + list(rest))
+        quantized = rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+        info = None
+        if metadata:
+            from PIL.PngImagePlugin import PngInfo
+
+            info = PngInfo()
+            for k, v in metadata.items():
+                if v is not None:
+                    info.add_text(k, str(v))
+        quantized.save(filename_or_obj, format="png", optimize=True, pnginfo=info)
 
 
 def is_workspace(ds: Any) -> bool:
@@ -120,11 +169,13 @@ def _map_panel(ax: Any, view: _View, mode: int, small: bool) -> Any:
     if view.polar:
         ax.set_facecolor(UNREACHED)
         x, y = np.radians(view.az), view.r  # polar axes: angle = azimuth, radius = tilt (degrees)
-        mesh = ax.pcolormesh(x, y, dext, cmap=CMAP, vmin=0.0, vmax=1.0, shading="nearest", rasterized=True)
+        mesh = ax.pcolormesh(x, y, dext, cmap=_cmap(), vmin=0.0, vmax=1.0, shading="nearest", rasterized=True,
+                             antialiased=False, linewidth=0.0, edgecolors="none")
     else:
         ax.set_facecolor(UNREACHED)
         x, y = view.az, view.r
-        mesh = ax.pcolormesh(x, y, dext, cmap=CMAP, vmin=0.0, vmax=1.0, shading="nearest", rasterized=True)
+        mesh = ax.pcolormesh(x, y, dext, cmap=_cmap(), vmin=0.0, vmax=1.0, shading="nearest", rasterized=True,
+                             antialiased=False, linewidth=0.0, edgecolors="none")
     kappa = np.where(np.isfinite(dext), view.kappa(mode), np.nan)
     if np.isfinite(kappa).sum() > 4 and len(view.r) > 2 and len(view.az) > 2:
         levels = [lv for lv in (SMALL_LEVELS if small else KAPPA_LEVELS) if np.nanmin(kappa) < lv < np.nanmax(kappa)]
@@ -173,8 +224,6 @@ def _directions(view: _View, r: FloatArray, az: FloatArray) -> FloatArray:
 
 
 def _sphere_panel(ax: Any, view: _View, mode: int) -> None:
-    from matplotlib import colormaps
-
     rr, aa = np.meshgrid(view.r, view.az, indexing="ij")
     d = _directions(view, rr, aa)
     dext = view.dexterity(mode)
@@ -193,7 +242,7 @@ def _sphere_panel(ax: Any, view: _View, mode: int) -> None:
     v = np.linspace(0, math.pi, 37)
     ax.plot_wireframe(np.outer(np.cos(u), np.sin(v)), np.outer(np.sin(u), np.sin(v)),
                       np.outer(np.ones_like(u), np.cos(v)), color="#b8c4d0", lw=0.3, alpha=0.6, zorder=1)
-    colors = colormaps[CMAP](np.nan_to_num(dext, nan=0.0))
+    colors = _cmap()(np.nan_to_num(dext, nan=0.0))
     colors[~np.isfinite(dext)] = (0.85, 0.85, 0.85, 0.35)
     ax.plot_surface(d[..., 0], d[..., 1], d[..., 2], facecolors=colors, rstride=1, cstride=1, linewidth=0,
                     antialiased=False, shade=False, zorder=2)
@@ -245,6 +294,7 @@ def workspace_figure(ds: Any, measure: str | None = None) -> Any:
     rows = math.ceil(len(others) / per_row)
     height = 6.2 + 3.3 * rows + (0.35 if rows else 0.0)
     fig = new_figure((13.0, height))
+    PaletteCanvas(fig)  # the figure's canvas from here: its PNG has a palette
     top = 1.0 - 0.45 / height
     main_h = 5.2 / height
     proj = "polar" if view.polar else None

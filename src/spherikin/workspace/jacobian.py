@@ -117,9 +117,10 @@ def condition_numbers(jac: FloatArray) -> FloatArray:
 
 
 def has_leg_matrices(mech: Mechanism, plan: LegPlan) -> bool:
-    """Whether A and B are defined: every leg a dyad with exactly one input (at most two
-    joints counted for a point output: a or m), as many legs as inputs."""
-    if len(plan.legs) != len(mech.inputs):
+    """Whether A and B are defined: every leg a dyad with exactly one input (for a point
+    output: a or m), as many legs as inputs and as the output has freedoms (3 for an output
+    link, 2 for a point)."""
+    if len(plan.legs) != len(mech.inputs) or len(plan.legs) != (3 if plan.kind == "orientation" else 2):
         return False
     for leg in plan.legs:
         if leg.kind != "dyad" or len(leg.inputs) != 1:
