@@ -133,3 +133,92 @@ def test_more_than_two_parameters_is_refused(tmp_path, capsys):
     ds.to_netcdf(path)
     assert main(["plot", str(path), "--out", str(tmp_path / "x.png")]) == 2
     assert "one or two design parameters" in " ".join(capsys.readouterr().err.split())
+
+
+# ---------------------------------------------------------------------- a family's design
+def _dominated(a: np.ndarray, b: np.ndarray, k: int) -> bool:
+    """Some other point is at least as good in both and better in one (both maximised)."""
+    others = np.arange(len(a)) != k
+    ge = (a >= a[k]) & (b >= b[k]) & ((a > a[k]) | (b > b[k])) & others
+    return bool(ge.any())
+
+
+def test_the_pareto_front_is_the_undominated_points():
+    from spherikin.plot.design_view import pareto_front
+
+    rng = np.random.default_rng(4)
+    a = rng.integers(0, 12, 300).astype(float)  # integers: ties in either objective
+    b = rng.integers(0, 12, 300).astype(float)
+    a[:5] = np.nan
+    got = pareto_front(a, b)
+    ok = np.isfinite(a)
+    fa, fb = a[ok], b[ok]
+    want = np.zeros(len(a), bool)
+    want[ok] = [not _dominated(fa, fb, k) for k in range(len(fa))]
+    # a duplicate of a front point is not dominated by it either: the front keeps one of each
+    assert {(x, y) for x, y in zip(a[got], b[got])} == {(x, y) for x, y in zip(a[want], b[want])}
+    assert got.sum() == len({(x, y) for x, y in zip(a[want], b[want])}) and not got[:5].any()
+
+
+@pytest.fixture(scope="module")
+def family_design(tmp_path_factory):
+    out = tmp_path_factory.mktemp("design") / "family.nc"
+    assert main(["design", "four-bar", "--dim", "crank=10:40:10", "--dim", "rocker=30:70:20", "--input",
+                 "A=-180:180:10", "--scheduler", "inline", "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+def test_the_grashof_borders_run_between_the_classes(family_design):
+    from matplotlib.collections import LineCollection
+
+    from test_design_dims import GROUND, independent_class
+
+    ds = xr.load_dataset(family_design)
+    crank, rocker = ds["crank"].values, ds["rocker"].values
+    kinds = np.array([[independent_class((GROUND, c, 55.0, r))[0] for r in rocker] for c in crank])
+    assert len(set(kinds.ravel())) >= 3
+    # the edges between neighbouring cells of different classes, from the independent classes
+    want = set()
+    for i in range(len(crank)):
+        for j in range(len(rocker)):
+            if i + 1 < len(crank) and kinds[i, j] != kinds[i + 1, j]:
+                want.add(("x", (crank[i] + crank[i + 1]) / 2, rocker[j]))
+            if j + 1 < len(rocker) and kinds[i, j] != kinds[i, j + 1]:
+                want.add(("y", crank[i], (rocker[j] + rocker[j + 1]) / 2))
+    fig = dataset_figure(ds)
+    ax = next(a for a in fig.axes if a.get_title().startswith("widest interval of A free of type II"))
+    borders = [c for c in ax.collections if isinstance(c, LineCollection) and c.get_linewidths()[0] == 1.4]
+    assert len(borders) == 1
+    got = set()
+    for seg in borders[0].get_segments():
+        (x0, y0), (x1, y1) = seg
+        got.add(("x", x0, (y0 + y1) / 2) if x0 == x1 else ("y", (x0 + x1) / 2, y0))
+    assert got == want
+    names = {t.get_text() for t in ax.texts}
+    assert names <= set(kinds.ravel()) and names
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "Grashof class border" in legend and "a full turn" in legend
+    # the full turns are ringed where the dataset records them
+    rings = [ln for ln in ax.lines if ln.get_marker() == "o" and ln.get_markeredgecolor() == "white"]
+    full = ds["full_turn"].sel(input="A").values
+    i, j = np.nonzero(full)
+    assert sorted(zip(rings[0].get_xdata(), rings[0].get_ydata())) == sorted(zip(crank[i], rocker[j]))
+
+
+def test_the_pareto_panels_draw_the_front_of_the_recorded_objectives(family_design):
+    ds = xr.load_dataset(family_design)
+    fig = dataset_figure(ds)
+    panels_ = [a for a in fig.axes if a.get_title().startswith("Pareto front")]
+    assert [a.get_xlabel() for a in panels_] == ["widest type II-free interval of A (degrees)",
+                                                 "widest singularity-free interval of A (degrees)"]
+    b = ds["min_transmission"].values.ravel()
+    for ax, field in zip(panels_, ("widest_free_ii", "widest_free")):
+        a = ds[field].sel(input="A").values.ravel()
+        ok = ds["valid"].values.ravel() & np.isfinite(a) & np.isfinite(b)
+        want = {(x, y) for k, (x, y) in enumerate(zip(a, b)) if ok[k] and not _dominated(a[ok], b[ok],
+                                                                                     int(np.sum(ok[:k])))}
+        (front,) = [c for c in ax.collections if c.get_label().startswith("Pareto front")]
+        got = {tuple(map(float, p)) for p in front.get_offsets()}
+        assert got == want
+        drawn = sum(len(c.get_offsets()) for c in ax.collections if not c.get_label().startswith("Pareto"))
+        assert drawn == ok.sum()  # every valid design is a point

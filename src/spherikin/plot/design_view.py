@@ -407,8 +407,9 @@ def _class_borders(ax: Any, coords: list[np.ndarray], classes: np.ndarray) -> bo
             continue
         sizes = np.bincount(regions.ravel())[1:]
         largest = regions == (int(np.argmax(sizes)) + 1)
+        # the cell farthest from other classes and the grid's edge holds the name
         depth = ndimage.distance_transform_edt(np.pad(largest, 1))[1:-1, 1:-1]
-        if sizes.max() < 6 or depth.max() < 1.5:
+        if sizes.max() < 4 or depth.max() < 1.4:
             continue  # too small to hold a name (the change points: a line of cells)
         i, j = np.unravel_index(int(np.argmax(depth)), depth.shape)
         ax.text(x[i], y[j], name, ha="center", va="center", fontsize=7, zorder=4,
