@@ -39,6 +39,7 @@ from .backends.reference import (
     multi_dof_kernel,
     single_dof_kernel,
 )
+from .checks import check_arguments, check_poses, check_tol  # noqa: F401  (check_tol: spherikin.analysis.check_tol)
 from .errors import InputError, SpherikinError
 from .kinematics.angles import PoseAngles, point_paths, pose_angles
 from .kinematics.grashof import GrashofClass, four_bar_grashof, grashof_of_arcs
@@ -170,22 +171,6 @@ class PoseAnalysis:
         return out
 
 
-def check_tol(tol: float) -> float:
-    """`tol` if it is a positive finite number.
-
-    Raises
-    ------
-    InputError
-    """
-    try:
-        good = isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0
-    except OverflowError:  # an int beyond the floats
-        good = False
-    if not good:
-        raise InputError(f"expected a positive number, got {tol}", "tol")
-    return float(tol)
-
-
 def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = TOL, *,
                  engine: str = "auto") -> PoseAnalysis:
     """Analyse one pose: mobility and instantaneous dof, every instant pole, the
@@ -219,7 +204,7 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     >>> result.dof, result.singularity.type
     (1, 'none')
     """
-    check_tol(tol)
+    check_arguments(mech, tol)  # the public boundary: a Mechanism, a positive tol
     if engine not in ("auto", "compiled", "numpy"):
         raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
     if engine != "numpy" and single_pose.available():
@@ -360,7 +345,7 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
     >>> r.singularity.type
     'none'
     """
-    check_tol(tol)
+    check_arguments(mech, tol)
     axes = None
     if inputs:
         # a single dyad's path proved inside gives the closed form at once; the continuation
@@ -462,7 +447,8 @@ def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_jo
     >>> analyze_single_dof(load_mechanism("four-bar")).singularity.type
     'none'
     """
-    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
+    check_arguments(mech, tol, input_joint, locked)
+    axes = mech.axes if axes is None else check_poses(mech, axes)
     input_joint = input_joint or mech.inputs[0]
     if single_pose.available() and axes.shape == (len(mech.joints), 3) and input_joint in mech.joint_index:
         tables = single_pose.single_dof_tables(mech, _sub_of(mech, input_joint, tuple(locked)))
@@ -512,7 +498,8 @@ def analyze_multi_dof(mech: Mechanism, axes: FloatArray | None = None, tol: floa
     -------
     MultiDofResult
     """
-    axes = mech.axes if axes is None else np.asarray(axes, dtype=float)
+    check_arguments(mech, tol)
+    axes = mech.axes if axes is None else check_poses(mech, axes)
     return multi_dof_result(mech, multi_dof_kernel(mech, axes, tol), tol)
 
 
@@ -571,7 +558,7 @@ def analyze_path(mech: Mechanism, result: PathResult, tol: float = TOL,
     InputError
         For a bad point or a link whose rotation the pose does not fix.
     """
-    check_tol(tol)
+    check_arguments(mech, tol)
     with np.errstate(invalid="ignore"):
         paths = tuple(point_paths(mech, result.axes, link, np.asarray(p, dtype=float)) for link, p in points)
         angles = pose_angles(mech, result.axes)

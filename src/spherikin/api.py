@@ -27,6 +27,7 @@ from typing import Any
 from numpy.typing import ArrayLike
 
 from .analysis import PathAnalysis, analyze_path, check_tol
+from .checks import check_arguments, check_mechanism
 from .designs import DesignSpec, default_inputs, parse_parameter, run_design
 from .errors import InputError
 from .model import Mechanism
@@ -63,7 +64,7 @@ def trace(mech: Mechanism, path: Mapping[str, ArrayLike], *, tol: float = TOL,
         centres met), and per step ``ratio``, ``type`` and ``error``; ``angles`` (joint
         angles, ψ, transmission angles, radians) and ``points``.
     """
-    check_tol(tol)
+    check_arguments(mech, tol)
     for link, _ in points:
         if link not in mech.link_index:
             raise InputError(f"no such link; links are {', '.join(mech.links)}", "trace_point", key=link)
@@ -87,6 +88,9 @@ def modes(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, method:
     -------
     AssemblyModes
     """
+    check_mechanism(mech)
+    if inputs is not None and not isinstance(inputs, Mapping):
+        raise InputError(f"expected a mapping of input names to radians, got {type(inputs).__name__}", "inputs")
     return find_assembly_modes(mech, dict(inputs or {}), method=method, seed=seed)  # type: ignore[arg-type]
 
 
@@ -144,7 +148,7 @@ def sweep(mech: Mechanism, ranges: Mapping[str, Sequence[float]], *, held: Mappi
     >>> ds["ratio"].shape
     (37,)
     """
-    check_tol(tol)
+    check_arguments(mech, tol)
     deg = _degrees(ranges, degrees, "ranges")
     hold = {k: (float(v) if degrees else math.degrees(float(v))) for k, v in (held or {}).items()}
     return run(mech, spec_from_ranges(deg, hold, tol, branch, points), out, resume=resume, progress=progress,
@@ -338,6 +342,7 @@ def ik(mech: Mechanism, rotation: Any = None, *, tt: Sequence[float] | None = No
     """
     from .workspace import inverse_kinematics
 
+    check_arguments(mech, tol)
     return inverse_kinematics(mech, rotation, tt=tt, rotvec=rotvec, direction=direction, degrees=degrees,
                               axis=axis, method=method, tol=tol)
 
@@ -373,6 +378,7 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
     """
     from .certify.pave import certify_any
 
+    check_mechanism(mech)
     return certify_any(mech, inputs, around=around, types=types, min_width=min_width, degrees=degrees,
                        held=held, branch=branch)
 
@@ -416,6 +422,7 @@ def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth:
     """
     from .workspace import run_workspace, workspace_spec
 
+    check_arguments(mech, tol)
     def deg(r: Sequence[float] | None) -> tuple[float, ...] | None:
         return None if r is None else tuple(float(v) if degrees else math.degrees(float(v)) for v in r)
 

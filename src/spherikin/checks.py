@@ -51,8 +51,9 @@ from typing import Any
 
 import numpy as np
 import yaml
+from numpy.typing import NDArray
 
-from .errors import SpecWarning
+from .errors import InputError, SpecWarning
 from .model import Mechanism
 
 __all__ = [
@@ -65,7 +66,12 @@ __all__ = [
     "MAX_NODES",
     "RESERVED_NAMES",
     "RESERVED_PREFIXES",
+    "check_arguments",
     "check_counts",
+    "check_joint",
+    "check_mechanism",
+    "check_poses",
+    "check_tol",
     "check_values",
     "degeneracy_warnings",
     "field_path",
@@ -384,3 +390,82 @@ def _expanded(node: yaml.Node, sizes: dict[int, int]) -> int:
             children = [n for pair in node.value for n in pair]
         sizes[id(node)] = 1 + sum(_expanded(c, sizes) for c in children)
     return sizes[id(node)]
+
+
+# ---------------------------------------------------------------------- the public calls
+def check_tol(tol: float) -> float:
+    """`tol` if it is a positive finite number.
+
+    Raises
+    ------
+    InputError
+    """
+    try:
+        good = isinstance(tol, (int, float)) and not isinstance(tol, bool) and math.isfinite(tol) and tol > 0
+    except OverflowError:  # an int beyond the floats
+        good = False
+    if not good:
+        raise InputError(f"expected a positive number, got {tol!r}", "tol")
+    return float(tol)
+
+
+def check_mechanism(mech: Any, argument: str = "mech") -> Mechanism:
+    """`mech` if it is a :class:`~spherikin.model.Mechanism`.
+
+    Raises
+    ------
+    InputError
+        Naming what was given instead (a file name: load it first).
+    """
+    if isinstance(mech, Mechanism):
+        return mech
+    hint = "; load it first: spherikin.load_mechanism(...)" if isinstance(mech, (str, Path)) else ""
+    got = "None" if mech is None else kind_of(mech) if isinstance(mech, (str, int, float, list, dict)) \
+        else f"an instance of {type(mech).__name__}"
+    raise InputError(f"expected a Mechanism, got {got}{hint}", argument)
+
+
+def check_joint(mech: Mechanism, name: Any, argument: str) -> str:
+    """`name` if it is a joint of `mech`.
+
+    Raises
+    ------
+    InputError
+    """
+    if not isinstance(name, str) or name not in mech.joint_index:
+        raise InputError(f"not a joint of {mech.name or 'the mechanism'}; joints are "
+                         f"{listing(j.name for j in mech.joints)}", argument, value=name)
+    return name
+
+
+def check_poses(mech: Mechanism, axes: Any, argument: str = "axes") -> NDArray[np.float64]:
+    """Poses as a float array of shape (..., J, 3) (J the joints of `mech`).
+
+    Raises
+    ------
+    InputError
+        For values that are not numbers or another shape, saying the shape expected.
+    """
+    expected = f"(..., {len(mech.joints)}, 3)"
+    try:
+        out = np.asarray(axes, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"expected numbers of shape {expected}, got {str(exc).split(';')[0]}", argument) from None
+    if out.ndim < 2 or out.shape[-2:] != (len(mech.joints), 3):
+        raise InputError(f"expected poses of shape {expected} (a pose per row of {len(mech.joints)} axes), got shape "
+                         f"{out.shape}", argument)
+    return out
+
+
+def check_arguments(mech: Any, tol: float, input_joint: Any = None, locked: Any = ()) -> Mechanism:
+    """The checks of the analyses' entry points: :func:`check_mechanism`,
+    :func:`check_tol`, and `input_joint` and `locked` (where given) joints of `mech`."""
+    check_mechanism(mech)
+    check_tol(tol)
+    if input_joint is not None:
+        check_joint(mech, input_joint, "input_joint")
+    if isinstance(locked, str):
+        raise InputError(f"expected a sequence of joint names, got {kind_of(locked)}", "locked")
+    for name in locked:
+        check_joint(mech, name, "locked")
+    return mech

@@ -105,6 +105,13 @@ def _rebuild_input_error(cls: type[InputError], reason: str, argument: str | Non
     return cls(reason, argument, key=key, value=value)
 
 
+class UnknownNameError(InputError, KeyError):
+    """A name that is not among those known (a link, a joint): an :class:`InputError`,
+    and a :class:`KeyError` for code that looks names up."""
+
+    __str__ = BaseException.__str__  # the message, not KeyError's repr of it
+
+
 class AssemblyError(SpherikinError):
     """The mechanism cannot be assembled for the requested inputs."""
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import check_arguments, check_poses
 from ..errors import InputError
 from ..kinematics.singularity import CONDITIONS_1DOF, STATEMENTS_NDOF, rank_measures, type_code
 from ..kinematics.velocity import output_velocities, type_ii_measure
@@ -148,7 +149,7 @@ def analyze_poses(
     >>> out["type"].shape, int(out["type"][0])
     ((1,), 0)
     """
-    axes = np.asarray(axes, dtype=float)
+    axes = check_poses(check_arguments(mech, tol), axes)  # the public boundary: (..., J, 3), a positive tol
     batch = axes.shape[:-2]
     flat = axes.reshape(-1, *axes.shape[-2:])
     n_in = len(mech.inputs)

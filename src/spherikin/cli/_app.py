@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import typer
@@ -50,11 +53,120 @@ def _one_line_help(typer_app: typer.Typer) -> None:
 
 class _App(typer.Typer):
     """The Typer app whose commands' and groups' help has no forced line breaks
-    (:func:`_one_line_help`, applied when the command line runs)."""
+    (:func:`_one_line_help`, applied when the command line runs), and whose every
+    command checks its output paths before it starts (:func:`_guard_outputs`)."""
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         _one_line_help(self)
+        _guard_outputs(self)
         return super().__call__(*args, **kwargs)
+
+
+# ---------------------------------------------------------------------- output paths
+#: The parameters of the commands that name files they write, and those that name files
+#: they read (a mechanism file, a dataset); ``write`` is ``modes --write N FILE``.
+OUTPUT_PARAMETERS = ("out", "history")
+INPUT_PARAMETERS = ("mech", "data")
+
+
+def _guard_outputs(typer_app: typer.Typer) -> None:
+    """Wrap every command of `typer_app` (its groups' included) so that it runs
+    :func:`check_outputs` on its arguments before its body."""
+    for info in typer_app.registered_commands:
+        callback = info.callback
+        if callback is not None and not getattr(callback, "_outputs_checked", False):
+            info.callback = _checking_outputs(callback)
+    for group in typer_app.registered_groups:
+        if group.typer_instance is not None:
+            _guard_outputs(group.typer_instance)
+
+
+def _checking_outputs(callback: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(callback)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        check_outputs(kwargs)
+        return callback(*args, **kwargs)
+
+    run._outputs_checked = True  # type: ignore[attr-defined]
+    return run
+
+
+def check_outputs(arguments: dict[str, Any]) -> None:
+    """Check a command's output paths (:data:`OUTPUT_PARAMETERS`, ``write``) before any work:
+    :func:`check_output` each, against the files the command reads (:data:`INPUT_PARAMETERS`
+    that are existing files; a built-in's name is none).
+
+    Raises
+    ------
+    InputError
+    """
+    inputs = [Path(v) for name in INPUT_PARAMETERS if isinstance(v := arguments.get(name), (str, os.PathLike))
+              and _is_file(v)]
+    for name in OUTPUT_PARAMETERS:
+        value = arguments.get(name)
+        if isinstance(value, (str, os.PathLike)) and os.fspath(value) != "-":
+            check_output(Path(value), inputs, name)
+    write = arguments.get("write")
+    if isinstance(write, tuple) and len(write) == 2:
+        check_output(Path(write[1]), inputs, "write", key=str(write[0]))
+
+
+def _is_file(path: str | os.PathLike[str]) -> bool:
+    try:
+        return bool(os.fspath(path)) and Path(path).is_file()
+    except OSError:  # a name too long: the command says so when it reads it
+        return False
+
+
+def _limit(path: Path, name: str, default: int) -> int:
+    """``os.pathconf`` of the nearest existing directory of `path` (`default` where unknown)."""
+    for where in (path.parent, *path.parent.parents):
+        if where.is_dir():
+            try:
+                return int(os.pathconf(where, name))
+            except (OSError, ValueError):
+                return default
+    return default
+
+
+def check_output(path: Path, inputs: list[Path], argument: str = "out", key: str | None = None) -> None:
+    """Refuse an output path that would overwrite an input or cannot be a file.
+
+    Refused: a path that is, or resolves to (a link, ``..``), one of `inputs`; a file name
+    or path longer than the file system allows; a directory; a path whose directory does
+    not exist or is not a directory.
+
+    Raises
+    ------
+    InputError
+        ``argument`` (the flag's parameter), ``value`` the path (with `key`, the
+        item of the option: the mode of ``--write N FILE``).
+    """
+    def refuse(reason: str) -> InputError:
+        return InputError(reason, argument, value=str(path)) if key is None else \
+            InputError(f"{str(path)!r}: {reason}", argument, key=key)
+
+    name_max, path_max = _limit(path, "PC_NAME_MAX", 255), _limit(path, "PC_PATH_MAX", 4096)
+    if len(os.fsencode(path.name)) > name_max:
+        raise refuse(f"the file name is {len(os.fsencode(path.name)):,} bytes long; this file system allows {name_max}")
+    if len(os.fsencode(os.path.abspath(path))) >= path_max:
+        raise refuse(f"the path is longer than this system allows ({path_max} bytes)")
+    try:
+        for source in inputs:
+            same = path.resolve() == source.resolve()
+            if not same and path.exists():
+                same = os.path.samefile(path, source)
+            if same:
+                raise refuse(f"is the input file {str(source)!r}; writing it would destroy it, give another file name")
+        if path.is_dir():
+            raise refuse("is a directory, expected a file")
+        parent = path.parent
+        if not parent.exists():
+            raise refuse(f"the directory {str(parent)!r} does not exist")
+        if not parent.is_dir():
+            raise refuse(f"{str(parent)!r} is not a directory")
+    except OSError as exc:  # a name in the path too long, a loop of links, no permission
+        raise refuse(f"cannot be written: {exc.strerror or exc}") from None
 
 
 app = _App(
@@ -161,6 +273,8 @@ __all__ = [
     "MECH_HELP",
     "app",
     "check_input_angle",
+    "check_output",
+    "check_outputs",
     "check_tol",
     "compile_notice",
     "console",

@@ -9,7 +9,6 @@ from __future__ import annotations
 import csv
 import math
 import sys
-from contextlib import nullcontext
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -309,7 +308,6 @@ def _describe(values: dict[str, float]) -> str:
 
 
 def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
-    result = steps.path
     header = ["step", *(f"{name}_deg" for name in mech.inputs), "assembled", "ratio", "singularity", "residual"]
     for j in mech.joints:
         header += [f"{j.name}_x", f"{j.name}_y", f"{j.name}_z"]
@@ -325,27 +323,37 @@ def _write_csv(out: Path, mech: Mechanism, steps: PathAnalysis) -> None:
     for i, p in enumerate(steps.points, start=1):
         header += [f"point_{i}_x", f"point_{i}_y", f"point_{i}_z"]
     header.append("reason")
-    try:
-        handle: Any = nullcontext(sys.stdout) if is_stdout(out) else out.open("w", newline="", encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"--out {str(out)!r}: cannot write: {exc.strerror}") from None
-    with handle as stream:
-        writer = csv.writer(stream)
-        writer.writerow(header)
-        for k in range(len(result)):
-            reached = bool(result.reached[k])
-            ratio = steps.ratio[k]
-            line: list[Any] = [k, *(f"{math.degrees(float(result.values[name][k])):.12g}" for name in mech.inputs)]
-            line += ["yes" if reached else "no", "" if ratio is None else f"{ratio:.12g}",
-                     steps.type[k] or "", f"{result.residual[k]:.3g}" if reached else ""]
-            for jk in range(len(mech.joints)):
-                line += [f"{c:.15g}" for c in result.axes[k, jk]] if reached else ["", "", ""]
-            line += [f"{math.degrees(float(v[k])):.12g}" if reached and math.isfinite(float(v[k])) else ""
-                     for _, v in extra]
-            for p in steps.points:
-                line += [f"{c:.15g}" for c in p[k]] if reached else ["", "", ""]
-            line.append(result.reasons[k])
-            writer.writerow(line)
+    if is_stdout(out):
+        _csv_rows(sys.stdout, mech, steps, header, extra)
+        return
+    from ..plot._io import write_atomically  # whole or nothing: a full disk leaves no partial CSV
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="", encoding="utf-8") as stream:
+            _csv_rows(stream, mech, steps, header, extra)
+
+    write_atomically(out, write)
+
+
+def _csv_rows(stream: Any, mech: Mechanism, steps: PathAnalysis, header: list[str],
+              extra: list[tuple[str, np.ndarray]]) -> None:
+    result = steps.path
+    writer = csv.writer(stream)
+    writer.writerow(header)
+    for k in range(len(result)):
+        reached = bool(result.reached[k])
+        ratio = steps.ratio[k]
+        line: list[Any] = [k, *(f"{math.degrees(float(result.values[name][k])):.12g}" for name in mech.inputs)]
+        line += ["yes" if reached else "no", "" if ratio is None else f"{ratio:.12g}",
+                 steps.type[k] or "", f"{result.residual[k]:.3g}" if reached else ""]
+        for jk in range(len(mech.joints)):
+            line += [f"{c:.15g}" for c in result.axes[k, jk]] if reached else ["", "", ""]
+        line += [f"{math.degrees(float(v[k])):.12g}" if reached and math.isfinite(float(v[k])) else ""
+                 for _, v in extra]
+        for p in steps.points:
+            line += [f"{c:.15g}" for c in p[k]] if reached else ["", "", ""]
+        line.append(result.reasons[k])
+        writer.writerow(line)
 
 
 @app.command("modes")
@@ -479,10 +487,12 @@ def _write_mode(mech: Mechanism, result: AssemblyModes, n: int, out: Path, kinds
             f"with {where} from the pose of the file it was found from.")
     data["description"] = f"{mech.description.rstrip()}\n\n{note}" if mech.description else note
     text = _families.dump_text(data, out.suffix)
+    from ..plot._io import write_text
+
     try:
-        out.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"--write {n} {str(out)!r}: cannot write: {exc.strerror or exc}") from None
+        write_text(out, text)
+    except InputError as exc:
+        raise InputError(f"--write {n} {str(out)!r}: {exc.reason}") from None
     written = _spec.load_file(out)
     if np.max(np.abs(written.axes - result.axes[n - 1])) > 1e-12:  # pragma: no cover (repr round-trips)
         raise InputError(f"--write {n} {str(out)!r}: the file written does not read back as mode {n}")

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import geometry
+from ..errors import UnknownNameError
 from ..model import Mechanism
 from ..tolerances import KENNEDY_TOL, RANK_TOL
 from .velocity import VelocityAnalysis, velocity_analysis
@@ -238,12 +239,14 @@ class InstantPoles:
 
         Raises
         ------
-        KeyError
+        spherikin.errors.UnknownNameError
+            (a KeyError and a ValueError) naming the links known.
         """
         for p in self.poles:
             if set(p.links) == {a, b} and a != b:
                 return p
-        raise KeyError(f"no pole of links {a!r} and {b!r}")
+        raise UnknownNameError(f"no pole of links {a!r} and {b!r}; links are {list(self.link_names)}"
+                               + ("" if a != b else " (a pole joins two different links)"), "links")
 
     def point(self, a: str, b: str) -> FloatArray | None:
         """P_ab as a unit vector on the positive shell, or None where not determined."""

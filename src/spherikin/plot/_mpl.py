@@ -6,9 +6,10 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ._io import check_directory
+from ._io import check_directory, write_atomically
 
 try:  # matplotlib is an optional extra: spherikin[plot]
+    from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
@@ -72,13 +73,20 @@ def save(fig: Figure, path: str | Path) -> Path:
         written (``argument`` "out").
     """
     fmt = check_format(path)
-    p = Path(path)
     check_directory(path)
-    try:
-        fig.savefig(p, format=fmt, dpi=DPI, facecolor="white")
-    except OSError as exc:
-        raise InputError(f"cannot write: {exc.strerror}", "out", value=str(path)) from None
-    return p
+
+    def write(tmp: Path) -> None:
+        with rc_context(DETERMINISTIC_RC):
+            fig.savefig(tmp, format=fmt, dpi=DPI, facecolor="white", metadata=DETERMINISTIC_METADATA[fmt])
+
+    return write_atomically(path, write)
+
+
+#: What makes a rerun's SVG and PDF identical byte for byte: no dates, fixed ids.
+DETERMINISTIC_RC: dict[Any, Any] = {"svg.hashsalt": "spherikin"}
+DETERMINISTIC_METADATA: dict[str, dict[str, Any]] = {
+    "png": {}, "svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None},
+}
 
 
 def badge(fig: Figure, kind: str, text: str, x: float = 0.015, y: float = 0.975) -> None:

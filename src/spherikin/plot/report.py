@@ -309,6 +309,52 @@ def _fit(mech: Mechanism, sets: list[FrameSet]) -> tuple[list[FrameSet], list[di
     return out, payloads
 
 
+def _data_difference(stored: dict[str, Any], mine: dict[str, Any]) -> str | None:
+    """What differs between two mechanisms in file form (the name and description aside), or None."""
+    for key in ("frame", "links", "inputs", "output"):
+        if stored.get(key) != mine.get(key):
+            return f"its {key} {stored.get(key)!r}, this mechanism's {mine.get(key)!r}"
+    theirs, ours = stored.get("joints", []), mine["joints"]
+    if [(j.get("name"), j.get("type"), j.get("links")) for j in theirs] != [(j["name"], j["type"], j["links"]) for j in ours]:
+        return f"its joints {[j.get('name') for j in theirs]}, this mechanism's {[j['name'] for j in ours]}"
+    for a, b in zip(theirs, ours):
+        axis = a.get("axis") if isinstance(a.get("axis"), list) else []
+        if len(axis) != 3 or max(abs(float(x) - y) for x, y in zip(axis, b["axis"])) > 1e-9:
+            return f"the axis of joint {b['name']!r}: the dimensions differ"
+    return None
+
+
+def check_data_mechanism(dataset: Any, mech: Mechanism, data: str | Path) -> None:
+    """Refuse a dataset computed for another mechanism than `mech`.
+
+    The dataset's ``spec`` attribute holds its mechanism (file form); where it has none,
+    its ``inputs`` and joint-angle variables are compared with `mech`'s.
+
+    Raises
+    ------
+    InputError
+        ``argument`` "data", saying what differs.
+    """
+    from ..spec import mechanism_as_dict
+
+    reason: str | None = None
+    try:
+        stored = json.loads(str(dataset.attrs["spec"]))["mechanism"]
+    except (KeyError, TypeError, ValueError):
+        stored = None
+    if isinstance(stored, dict):
+        reason = _data_difference(stored, mechanism_as_dict(mech))
+    else:
+        inputs = str(dataset.attrs.get("inputs", ",".join(mech.inputs))).split(",")
+        missing = [j.name for j in mech.joints if f"angle_{j.name}" not in dataset.variables]
+        if inputs != list(mech.inputs) or missing:
+            reason = f"its inputs {inputs}, this mechanism's {list(mech.inputs)}" if inputs != list(mech.inputs) \
+                else f"it has no angles of joints {missing}"
+    if reason is not None:
+        raise InputError(f"the dataset is of another mechanism ({reason}); give a sweep or map of this one", "data",
+                         value=str(data))
+
+
 def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = None, frames: int | None = None,
                  span: tuple[float, float] = (-math.pi, math.pi), source: str = "", sweep: bool = True, *,
                  step: float | None = None, plotly: str = "inline", tol: float = TOL,
@@ -367,6 +413,7 @@ def write_report(mech: Mechanism, out: str | Path, data: str | Path | None = Non
         from .maps import input_dims
 
         input_dims(dataset)  # a dataset of sweep or map, or a clear error
+        check_data_mechanism(dataset, mech, data)
     sets = report_frames(mech, span, step, frames, tol=tol, locate=sweep, extra=singular_turns(dataset, mech),
                          progress=progress)
     sets, payloads = _fit(mech, sets)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..checks import check_tol
 from ..errors import InputError
 from ..model import Mechanism
 from ..spec import mechanism_as_dict
@@ -162,10 +163,12 @@ def check_spec(mech: Mechanism, spec: SweepSpec) -> None:
     Raises
     ------
     InputError
-        Not one or two swept inputs, an input swept twice or both swept and held; a
+        A tolerance that is not a positive number (``"tol"``); not one or two swept
+        inputs, an input swept twice or both swept and held; a
         name that is not an input (argument ``"ranges"`` or ``"held"``, key the name);
         a range that is not ``start <= stop`` with ``step > 0`` (``"ranges"``).
     """
+    check_tol(spec.tol)
     names = [a.name for a in spec.axes]
     if not 1 <= len(names) <= 2:
         raise InputError(f"expected one or two swept inputs, got {len(names)}")
