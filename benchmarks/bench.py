@@ -429,6 +429,43 @@ def serve_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines + [""]
 
 
+def bench_designs(side: int = 100, step: float = 1.0, workers: int = 2) -> dict[str, Any]:
+    """Designs per second of a four-bar family grid (``spherikin design four-bar --dim ...``):
+    `side` x `side` designs (crank 10..60, coupler 20..100 degrees, ground 60 and rocker 45
+    held), each with its crank swept over -180:180 in `step` degrees (361 samples, 360
+    steps, every singular pose located), on a LocalCluster of `workers` single-threaded
+    workers (0: in this process)."""
+    from distributed import Client, LocalCluster
+
+    from spherikin import design_dims as dd
+
+    dims = [f"crank=10:{10 + 50 * (side - 1) / side}:{50 / side}",
+            f"coupler=20:{20 + 80 * (side - 1) / side}:{80 / side}"]
+    spec, mech = dd.family_spec("four-bar", dims, ["rocker=45"], {"A": (-180.0, 180.0, step)})
+    assert spec.shape == (side, side), spec.shape
+    n = side * side
+    if workers:
+        with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as lc, Client(lc) as c:
+            dd.run_family_design(spec, mech, None, scheduler=c, chunk=16)  # warm the workers (numba's cache)
+            t0 = time.perf_counter()
+            ds = dd.run_family_design(spec, mech, None, scheduler=c, chunk=max(1, n // (workers * 32)))
+            wall = time.perf_counter() - t0
+    else:
+        t0 = time.perf_counter()
+        ds = dd.run_family_design(spec, mech, None, scheduler="inline", chunk=64)
+        wall = time.perf_counter() - t0
+    samples = len(spec.inputs[0].degrees)
+    return {"designs": n, "samples": samples, "workers": workers, "wall": wall, "rate": n / wall,
+            "valid": int(ds["valid"].values.sum()), "full_turns": int(ds["full_turn"].values.sum())}
+
+
+def design_lines(r: dict[str, Any]) -> list[str]:
+    where = f"a LocalCluster of {r['workers']} workers" if r["workers"] else "this process"
+    return [(f"four-bar family design grid: {r['designs']:,} designs x {r['samples']} crank samples on {where}: "
+             f"{r['wall']:.1f} s wall, {r['rate']:,.1f} designs/s ({r['valid']:,} valid, "
+             f"{r['full_turns']:,} full turns)")]
+
+
 def machine() -> str:
     def sh(cmd: list[str]) -> str:
         try:
@@ -453,7 +490,13 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true", help="small sizes (a smoke test)")
     parser.add_argument("--serve", action="store_true", help="only the slider moves of spherikin serve (printed)")
+    parser.add_argument("--designs", action="store_true",
+                        help="only the designs per second of a 100 x 100 four-bar design grid, 360 crank steps (printed)")
+    parser.add_argument("--workers", type=int, default=2, help="with --designs: LocalCluster workers (0: in-process)")
     args = parser.parse_args()
+    if args.designs:
+        print("\n".join(design_lines(bench_designs(20 if args.quick else 100, workers=args.workers))))
+        return
     if args.serve:
         print("\n".join(serve_lines(bench_serve(30 if args.quick else 100))))
         return

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from . import designs
+from .design_range import swept_range
 from .design_space import (
     DEFAULTS,
     FUNCTIONS,
@@ -67,7 +68,7 @@ from .design_space import (
 from .errors import InputError, SpherikinError
 from .model import Mechanism
 from .spec import mechanism_from_dict
-from .sweeps import Axis, Poser
+from .sweeps import Axis
 from .tolerances import TOL
 
 #: A full turn, degrees: ``full_turn`` needs ``widest_free_ii`` within this of 360.
@@ -240,7 +241,8 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
         poses = []
         with np.errstate(invalid="ignore", divide="ignore"):
             for a in spec.inputs:
-                r = designs.free_range(mech, a, spec.tol)
+                r, axes = swept_range(mech, a, spec.tol)
+                poses.append(axes)
                 turn = a.stop - a.start >= 360.0 - 1e-9
                 row[f"widest_free_{a.name}"] = r["widest_free"]
                 row[f"widest_free_ii_{a.name}"] = r["widest_free_ii"]
@@ -250,9 +252,6 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
                 if spec.certify is not None:
                     for k, v in designs.certified_widest(mech, a, spec.certify).items():
                         row[f"{k}_{a.name}"] = v
-                vec = np.zeros((len(a.radians), len(mech.inputs)))
-                vec[:, mech.inputs.index(a.name)] = a.radians
-                poses.append(Poser(mech).poses(vec)[0])
         row.update(transmission_stats(mech, np.concatenate(poses) if poses else mech.axes[None]))
         row["inverse_condition"] = inverse_condition(mech)
         g = four_bar_grashof(mech)

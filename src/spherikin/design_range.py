@@ -89,6 +89,11 @@ def widest_free(theta: FloatArray, assembled: NDArray[np.bool_], singular: Seque
 
 
 def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
+    """:func:`swept_range` without the poses."""
+    return swept_range(mech, axis, tol)[0]
+
+
+def swept_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> tuple[dict[str, Any], FloatArray]:
     """The singularity-free interval of one input around the file's pose (offset 0).
 
     The input `axis.name` is swept over `axis` (degrees; must contain 0), the other
@@ -102,6 +107,8 @@ def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
         ``singular_count`` (int), ``singular_ii_count`` (of them, type II or III), and
         anywhere in the swept range (not only around the file's pose) ``widest_free`` and
         ``widest_free_ii`` (degrees, :func:`widest_free`).
+    ndarray, shape (samples, J, 3)
+        The poses of the sweep (NaN where it does not assemble).
     """
     poser = Poser(mech)
     index = mech.inputs.index(axis.name)
@@ -143,7 +150,7 @@ def free_range(mech: Mechanism, axis: Axis, tol: float = TOL) -> dict[str, Any]:
         "singular_count": len(found), "lower_type": lt, "upper_type": ut,
         "singular_ii_count": sum(s.type in WIDEST_TYPES["widest_free_ii"] for s in found),
         **{k: math.degrees(v) for k, v in widest.items()},
-    }
+    }, axes
 
 
 #: The certified fields (:func:`certified_widest`), per input.
@@ -218,4 +225,4 @@ def certified_variables(dims: tuple[str, ...], per_input: tuple[int, ...]) -> di
 
 
 __all__ = ["CERTIFIED_FIELDS", "RESULT_FIELDS", "WIDEST_FIELDS", "WIDEST_TYPES", "certified_variables",
-           "certified_widest", "check_certify", "free_range", "widest_free"]
+           "certified_widest", "check_certify", "free_range", "swept_range", "widest_free"]
