@@ -321,6 +321,7 @@ def pose(mech: Mechanism, inputs: Any, absolute: Any = None, view: Any = None) -
         "conditions": sing["conditions"],
         "measures": sing["measures"],
         "ratio": data.get("ratio"),
+        "ratios": {sub["input"]: sub.get("ratio") for sub in data.get("submechanisms", [])},
         "note": sing.get("note") or "",
         "poles": poles,
     }

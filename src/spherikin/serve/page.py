@@ -38,10 +38,11 @@ button:hover { background: #e9eef5; cursor: pointer; }
 .status { display: flex; flex-wrap: wrap; gap: 4px 14px; align-items: center; margin: 6px 0; }
 #badge { padding: 0.25em 0.7em; border-radius: 6px; color: white; font-weight: bold; }
 #angle { font-weight: bold; font-variant-numeric: tabular-nums; }
-.views { display: grid; grid-template-columns: minmax(0, 3fr) minmax(0, 2fr); gap: 12px; }
+.views { display: grid; grid-template-columns: minmax(0, 5fr) minmax(0, 4fr); gap: 12px; }
 #sphere { height: min(640px, 80vw); }
 #map { height: 430px; width: 100%; display: none; }
 #measures { height: 220px; }
+.table-wrap { overflow-x: auto; max-width: 100%; }
 table { border-collapse: collapse; font-size: 0.85em; } td, th { border-bottom: 1px solid #ddd; padding: 2px 6px; }
 th { text-align: left; background: #f4f4f4; } td { font-variant-numeric: tabular-nums; white-space: nowrap; }
 .muted { color: #666; font-size: 0.88em; }
@@ -70,8 +71,8 @@ _BODY = """
   <div>
     <div id="map"></div>
     <div id="measures"></div>
-    <table id="poles"><thead><tr><th>pole</th><th>links</th><th>point</th><th>determined</th><th>source</th></tr>
-    </thead><tbody></tbody></table>
+    <div class="table-wrap"><table id="poles"><thead><tr><th>pole</th><th>links</th><th>point</th><th>determined</th><th>source</th></tr>
+    </thead><tbody></tbody></table></div>
   </div>
 </div>
 <p class="muted">The Kennedy great circles: click their name in the legend. Inputs are turns from the file's
@@ -242,7 +243,11 @@ _SCRIPT = r"""
     badge.textContent = p.type === "none" ? "no singularity" : "type " + p.type;
     badge.style.background = p.color;
     $("summary").textContent = p.summary + (p.conditions.length ? " · conditions " + p.conditions.join(", ") : "");
-    $("ratio").textContent = "ratio " + (p.ratio === null || p.ratio === undefined ? "undefined" : (+p.ratio).toPrecision(6));
+    var subs = Object.keys(p.ratios);
+    function num(r) { return r === null || r === undefined ? "undefined" : (+r).toPrecision(6); }
+    $("ratio").textContent = subs.length && (p.ratio === null || p.ratio === undefined) ?
+      "ratios of the sub-mechanisms: " + subs.map(function (n) { return n + " " + num(p.ratios[n]); }).join(", ") :
+      "ratio " + num(p.ratio);
     $("note").textContent = p.note ? "note: " + p.note : "";
     var body = $("poles").tBodies[0];
     body.textContent = "";
