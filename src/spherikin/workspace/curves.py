@@ -34,6 +34,7 @@ from ..sweeps.curves import trace_curve
 from ..sweeps.locate import Unassembled
 from .grid import Evaluator, WorkspaceSpec
 from .jacobian import has_leg_matrices, leg_matrices
+from .legs import to_frame
 from .scalar import ScalarLegs
 
 FloatArray = NDArray[np.float64]
@@ -348,7 +349,7 @@ def _self_motion_type(ev: Evaluator, spec: WorkspaceSpec, leg: Any, chart: Float
     if not others:
         return "none"
     pose = ev.poses(base, sols, np.array(True), spec.modes[:1])[0]
-    code = int(analyze(ev.mech, pose[None], tol)["type"][0])
+    code = int(analyze(ev.mech, to_frame(ev.mech, pose[None]), tol)["type"][0])
     return names[code] if code >= 0 else "none"
 
 

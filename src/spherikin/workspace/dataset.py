@@ -262,6 +262,11 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     blocks = [slice(lo, min(n_rad, lo + rows)) for lo in range(0, n_rad, rows)]
     grid = WorkspaceFile.resume(path, lay, rows) if resume else WorkspaceFile.create(path, lay, rows)
     assert isinstance(grid, WorkspaceFile)
+    from ..sweeps.dataset import open_dataset
+
+    if getattr(grid, "complete", False):  # a whole run made the file: nothing to do
+        grid.discard()
+        return open_dataset(path)
     radial = np.radians(spec.radial.degrees)
     azimuth = np.radians(spec.azimuth.degrees)
     weights = np.abs(np.sin(radial)) if ev.plan.kind == "orientation" else np.cos(radial)
@@ -305,8 +310,6 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     grid.finish_workspace(groups, {"complete": 1, "curve_method": "continuation" if trace else "none",
                                    "free_method": "rays" if ev.closed_form else "grid",
                                    "condition_limit": spec.condition_limit, "method": spec.method})
-    from ..sweeps.dataset import open_dataset
-
     return open_dataset(path)
 
 

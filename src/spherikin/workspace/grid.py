@@ -39,7 +39,16 @@ from ..tolerances import TOL
 from .coords import OutputFrame, direction_point, output_frame, tt_matrix
 from .ik import METHODS, RIGID_TOL, branch_label, parse_branch
 from .jacobian import condition_numbers, leg_matrices, output_jacobian
-from .legs import Leg, LegPlan, dyad_solutions, leg_plan, rigid_residual, tip_axes
+from .legs import (
+    Leg,
+    LegPlan,
+    dyad_solutions,
+    leg_plan,
+    rigid_residual,
+    solving_mechanism,
+    tip_axes,
+    to_frame,
+)
 from .numeric import solve_batch
 
 FloatArray = NDArray[np.float64]
@@ -207,7 +216,7 @@ def workspace_spec(mech: Mechanism, *, tilt: Sequence[float] | None = None, azim
     if axis is not None:
         output_frame(mech, axis)  # checks it
         given = tuple(float(c) for c in axis)
-    counts, home = numeric_counts(mech, plan, output_frame(mech, given), radial, az, sigma, method)
+    counts, home = numeric_counts(solving_mechanism(mech), plan, output_frame(mech, given), radial, az, sigma, method)
     modes = all_modes(plan, counts)
     if mode is not None:
         chosen = parse_branch(mode, len(plan.legs))
@@ -229,7 +238,10 @@ class Evaluator:
     """The closed forms of one mechanism's legs at outputs given by chart coordinates.
 
     Chart coordinates are (tilt, azimuth) in radians at the spec's torsion for an output
-    link, (elevation, azimuth) for a point output.
+    link, (elevation, azimuth) for a point output. The legs are solved on `solver`
+    (:func:`~spherikin.workspace.legs.solving_mechanism`: the output's reference fixed); the
+    poses of :meth:`poses` are its poses, :func:`~spherikin.workspace.legs.to_frame` gives
+    them in the mechanism's frame coordinates.
     """
 
     mech: Mechanism
@@ -237,6 +249,10 @@ class Evaluator:
     frame: OutputFrame
     torsion: float  # radians
     method: str = "auto"
+
+    @property
+    def solver(self) -> Mechanism:
+        return solving_mechanism(self.mech)
 
     @classmethod
     def of(cls, mech: Mechanism, spec: WorkspaceSpec) -> Evaluator:
@@ -260,7 +276,7 @@ class Evaluator:
         residual (rigid) or the solutions (numeric: an object array (...) of lists of axes),
         and whether the legs reach (..., bool; direct joints included; a numeric leg: with
         at least one solution)."""
-        base = tip_axes(self.mech, self.plan, rotation, point)
+        base = tip_axes(self.solver, self.plan, rotation, point)
         ok = np.ones(base.shape[:-2], dtype=bool)
         sols: list[Any] = []
         for leg in self.plan.legs:
@@ -268,7 +284,7 @@ class Evaluator:
                 shape = base.shape[:-2]
                 flat_r = None if rotation is None else np.broadcast_to(rotation, (*shape, 3, 3)).reshape(-1, 3, 3)
                 flat_p = None if point is None else np.broadcast_to(point, (*shape, 3)).reshape(-1, 3)
-                found = solve_batch(self.mech, self.plan, leg, flat_r, flat_p)
+                found = solve_batch(self.solver, self.plan, leg, flat_r, flat_p)
                 table = np.empty(len(found), dtype=object)
                 for i, f in enumerate(found):
                     table[i] = f
@@ -347,7 +363,7 @@ def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice) -> tuple[dict[
     base, sols, ok = ev.legs(rotation, point)
     poses = ev.poses(base, sols, ok, spec.modes)
     shape = poses.shape[:-2]
-    flat = poses.reshape(-1, *poses.shape[-2:])
+    flat = to_frame(mech, poses.reshape(-1, *poses.shape[-2:]))
     with np.errstate(invalid="ignore", divide="ignore"):
         analysis = analyze_poses(mech, flat, spec.tol)
         kappa = condition_numbers(output_jacobian(mech, flat))

@@ -37,7 +37,9 @@ from .legs import (
     dyad_solutions,
     leg_plan,
     rigid_residual,
+    solving_mechanism,
     tip_axes,
+    to_frame,
 )
 from .numeric import numeric_solutions
 
@@ -254,9 +256,10 @@ def inverse_kinematics(mech: Mechanism, rotation: Any = None, *, tt: Sequence[fl
         raise InputError(f"expected one of {', '.join(METHODS)}", "method", value=method)
     plan = leg_plan(mech)
     orientation = requested(mech, rotation, tt=tt, rotvec=rotvec, direction=direction, degrees=degrees, axis=axis)
-    options = leg_options(mech, plan, orientation, method)
+    solver = solving_mechanism(mech)
+    options = leg_options(solver, plan, orientation, method)
     combos = list(itertools.product(*options))
-    poses = np.stack([_assemble(mech, orientation, [ax for _, ax in combo]) for combo in combos])
+    poses = to_frame(mech, np.stack([_assemble(solver, orientation, [ax for _, ax in combo]) for combo in combos]))
     return IKResult(mech, orientation, plan.legs, modes_of(mech, plan, poses, [tuple(lb for lb, _ in c) for c in combos],
                                                             tol, method))
 
@@ -272,7 +275,8 @@ def _assemble(mech: Mechanism, orientation: Orientation, parts: list[FloatArray]
 
 def modes_of(mech: Mechanism, plan: LegPlan, poses: FloatArray, branches: list[tuple[int, ...]], tol: float,
              method: str = "auto") -> tuple[WorkingMode, ...]:
-    """The working modes of poses (M, J, 3) with their branches: inputs, type, condition."""
+    """The working modes of poses (M, J, 3, frame coordinates) with their branches: inputs,
+    type, condition."""
     analysis = analyze_poses(mech, poses, tol)
     offsets = pose_angles(mech, poses).offset
     kappa = condition_numbers(output_jacobian(mech, poses))

@@ -17,13 +17,19 @@ the frame fixes those of the joints on the frame. What is left of a leg is solve
   Levenberg-Marquardt from many starts, its solutions numbered 1, 2, ... in the order of
   their angles.
 
+The output is the output link's rotation relative to its reference k. Where k is not the
+frame, the legs are those of the **kinematic inversion** with k fixed
+(:func:`solving_mechanism`: the same links, joints and relative motions, k as the frame):
+its poses have k at its file pose, and :func:`to_frame` turns them back into the
+mechanism's frame coordinates (the frame at its file pose), where they are analysed.
+
 Nothing here depends on a mechanism's name: the legs are read from its links and joints.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -121,20 +127,49 @@ def _path_sign(mech: Mechanism, joint: int, near: str) -> float:
     return 1.0 if mech.joints[joint].links[0] == near else -1.0
 
 
-@lru_cache(maxsize=128)
+def solving_mechanism(mech: Mechanism) -> Mechanism:
+    """`mech` with its output's reference k as the frame (itself where k is the frame)."""
+    return mech if mech.output.reference == mech.frame else replace(mech, frame=mech.output.reference)
+
+
+def to_frame(mech: Mechanism, poses: FloatArray) -> FloatArray:
+    """Poses (..., J, 3) of :func:`solving_mechanism` in `mech`'s frame coordinates.
+
+    Each pose is turned by the inverse of the rotation that takes the frame's joints from
+    their file axes to their axes in the pose (Kabsch, by the SVD), so that the frame's
+    joints are at their file axes again. NaN poses stay NaN.
+    """
+    poses = np.asarray(poses, dtype=float)
+    if mech.output.reference == mech.frame:
+        return poses
+    idx = [j for j, jt in enumerate(mech.joints) if mech.frame in jt.links]
+    before = mech.axes[idx]
+    after = poses[..., idx, :]
+    m = np.einsum("...ka,kb->...ab", np.nan_to_num(after), before)
+    u, _s, vt = np.linalg.svd(m)
+    d = np.sign(np.linalg.det(u @ vt))
+    u = u.copy()
+    u[..., :, 2] *= d[..., None]
+    rot = u @ vt  # after ~ rot @ before
+    out = np.einsum("...ba,...jb->...ja", rot, poses)
+    return np.where(np.all(np.isfinite(poses), axis=(-1, -2), keepdims=True), out, np.nan)
+
+
 def leg_plan(mech: Mechanism) -> LegPlan:
-    """The legs of `mech` (cached: a Mechanism is a value).
+    """The legs of `mech`, those of :func:`solving_mechanism` (cached: a Mechanism is a value).
 
     Raises
     ------
     InputError
-        The output's reference is not the frame, or some links are
-        not on a chain from the frame to the output (the output does not fix them).
+        Some links are not on a chain from the output's reference to the output (the output
+        does not fix them).
     """
+    return _leg_plan(solving_mechanism(mech))
+
+
+@lru_cache(maxsize=128)
+def _leg_plan(mech: Mechanism) -> LegPlan:
     frame, out = mech.frame, mech.output
-    if out.reference != frame:
-        raise InputError(f"the output's reference must be the frame {frame!r} for the inverse kinematics and the "
-                         f"workspace, got {out.reference!r}")
     point = None if out.point is None else mech.joint_index[out.point]
     kind = "orientation" if point is None else "point"
     removed = {frame} if point is not None else {frame, out.link}
@@ -173,8 +208,8 @@ def _leg(mech: Mechanism, number: int, links: tuple[str, ...], point: int | None
     else:
         at_tip = [j for j in joints if j == point]
     if not on_frame or not at_tip:
-        what = "the frame" if not on_frame else "the output"
-        raise InputError(f"the links {', '.join(links)} are not on a chain from the frame to the output (they do "
+        what = f"the reference {frame}" if not on_frame else "the output"
+        raise InputError(f"the links {', '.join(links)} are not on a chain from the output's reference to the output (they do "
                          f"not reach {what}): the output does not fix their pose")
     inputs = tuple(n for n in mech.inputs if mech.joint_index[n] in joints)
     axes = mech.axes
