@@ -74,9 +74,11 @@ def paving_figure(cert: dict[str, Any], curves: Sequence[tuple[list[float], list
         ax.plot(wx, wy, "o", color=WITNESS, markersize=2.0, zorder=4)
         handles.append(Line2D([], [], marker="o", color=WITNESS, linestyle="none", markersize=4, label="witness"))
     drawn = set()
+    (bx0, bx1), (by0, by1) = cert["inputs"][names[0]], cert["inputs"][names[-1]]
     for xs, ys, kind in curves:
         ax.plot(xs, ys, "-", color=CURVES.get(kind, CURVES["I"]), linewidth=1.1, zorder=5)
-        drawn.add(kind if kind in CURVES else "I")
+        if any(bx0 <= x <= bx1 and by0 <= y <= by1 for x, y in zip(xs, ys)):  # in the legend if seen
+            drawn.add(kind if kind in CURVES else "I")
     for kind in sorted(drawn, key=lambda k: k != "II"):
         handles.append(Line2D([], [], color=CURVES[kind], linewidth=1.5, label=f"type {kind} curve (map)"))
     x0, x1 = cert["inputs"][names[0]]
