@@ -188,9 +188,19 @@ def test_dead_centres_located_and_typed(tmp_path: Path, capsys: pytest.CaptureFi
         assert abs(R(near[0]["absolute"]["A"] - fold)) <= 1e-12
     mech = load_mechanism(str(path))
     for fold in folds:
-        sol = solve_pose(mech, {"A": R(fold - 60.0) * 1.01})
+        offset = R(fold - 60.0)
+        sol = solve_pose(mech, {"A": offset * 1.01})
         assert sol.dead_centre is not None and sol.dead_centre.kind == "fold"
-        assert abs(sol.dead_centre.values["A"] - R(fold - 60.0)) <= 1e-12
+        assert abs(sol.dead_centre.values["A"] - offset) <= 1e-12
+        assert "beyond the dead centre" in sol.reason
+        # at the dead centre (to rounding of the closed form): reached there, analysed as type II
+        for target in (offset, offset + math.copysign(0.5 * BRANCH_TOL, offset)):
+            at = solve_pose(mech, {"A": target})
+            assert at.success and "at a dead centre" in at.method, at.reason
+            assert at.residual <= 1e-14
+            assert analyze_pose(mech, at.axes).singularity.type == "II"
+        data = run_json(["analyze", str(path), "--input", f"A={math.degrees(offset)!r}", "--json"], capsys)
+        assert data["singularity"]["type"] == "II"
 
 
 @pytest.mark.parametrize(("defect", "xtol"), [(-1e-9, 1e-10), (-1e-6, 1e-12)])

@@ -16,7 +16,10 @@ chain
     residuals and their Jacobians (:class:`~spherikin.position.chain.Chain`, built once
     per mechanism by :func:`~spherikin.position.chain.chain_of`), input validation.
 closed_form
-    The loops closed one RRR dyad at a time: :func:`dyad_plan`, :func:`closed_form_modes`.
+    The loops closed one RRR dyad at a time: :func:`dyad_plan`, :func:`closed_form_modes`;
+    the discriminants' slopes (complex step) for double roots.
+branch
+    Branch points of the loop equations: Newton on the bordered system.
 continuation
     Scalar pseudo-arclength continuation along a straight input path, locating dead
     centres and branch points.
@@ -36,7 +39,9 @@ Algorithms
   one-dimensional solution curve over the straight input path from the file's pose to
   the target, with a tangent predictor and a Newton corrector; it stops at an input dead
   centre (located by Brent's method to about 1e-15 rad) and at a branch point (where the
-  branch beyond is not determined), and never continues onto the other branch.
+  branch beyond is not determined; solved by the bordered system of :mod:`.branch`, to
+  about 1e-15 rad), and never continues onto the other branch. A target at one (within
+  1e-12 rad) is reached there, with its pose.
 * :func:`solve_inputs_batch`: the same for arrays of targets, vectorised; for a single
   dyad reachability is decided exactly and the pose is the closed form.
 * :func:`trace_path`: follows a sequence of inputs, each step continued from the last

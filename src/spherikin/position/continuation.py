@@ -13,10 +13,16 @@ component of the tangent is located by Brent's method (to about 1e-15 rad), the 
 stops there and says so; it never continues onto the other branch. A *branch point*
 (det dF/dq_free changes sign while lambda goes on: two solution curves cross, e.g. where
 two axes of a dyad coincide, or the Agile Eye's self-motion sheet) also stops the path,
-because the branch beyond it is not determined; it is located by guarded bisection and
-quadratic interpolation (typically to 1e-9 rad). Where the closed form applies
-(:func:`~spherikin.position.dyad_plan`) the pose reached is taken from it, on the branch
-the continuation found.
+because the branch beyond it is not determined; it is bracketed by guarded bisection and
+quadratic interpolation (to about 1e-9 rad: the curve's points next to it are only
+determined to about eps / distance), then solved from its structure, the bordered system
+of :mod:`.branch` (to about 1e-15 rad), which also gives its pose to full precision. A
+target within :data:`~spherikin.tolerances.BRANCH_TOL` of a located dead centre or
+branch point is *at* it: reached, with the pose located there (``method`` says so and
+``dead_centre`` names it); only targets farther on are beyond it. Elsewhere, where the
+closed form applies (:func:`~spherikin.position.dyad_plan`), the pose reached is taken
+from it, on the branch the continuation found (at a dead centre or branch point its
+square root of a vanishing discriminant would move the pose by about 1e-8 rad).
 """
 
 from __future__ import annotations
@@ -224,7 +230,9 @@ def _continue(seg: _Segment, x0: FloatArray, arrival: FloatArray | None = None) 
         if tau_new[-1] <= 0.0 and not (at_fold and steps == 1):
             # lam(s) turned back between x and x_new: locate the fold by Brent's method
             s_fold = _brent(partial(_tangent_lam, seg, x, tau), 0.0, h)
-            x_fold = seg.point_at(x, tau, s_fold)[1]
+            x_fold = _tighten(seg, seg.point_at(x, tau, s_fold)[1], tau)
+            if abs(x_fold[-1] - seg.length) <= BRANCH_TOL:  # the target is the fold: reached there
+                return _ContinuationResult(True, x_fold, tau, steps, "", x_fold.copy())
             if x_fold[-1] >= seg.length:  # the target lies before the fold
                 return _finish(seg, _arc_point_at_target(seg, x, tau, s_fold), tau, steps)
             return _ContinuationResult(False, x, tau, steps, "", x_fold)
@@ -284,6 +292,27 @@ def _finish(seg: _Segment, x: FloatArray, tau: FloatArray, steps: int) -> _Conti
     return _ContinuationResult(True, x, seg.tangent(jg, tau), steps)
 
 
+def _tighten(seg: _Segment, x: FloatArray, row: FloatArray) -> FloatArray:
+    """Newton steps on F = 0 with row . x fixed (regular at a fold) past the corrector's
+    tolerance, while the residual falls: the dead centre's pose to rounding."""
+    target = float(row @ x)
+    f, jg, _ = seg.evaluate(x)
+    res = float(np.max(np.abs(f))) if f.size else 0.0
+    for _ in range(4):
+        if res <= 1e-16:
+            break
+        try:
+            y = x + np.linalg.solve(np.vstack([jg, row]), -np.append(f, float(row @ x) - target))
+        except np.linalg.LinAlgError:
+            break
+        f_new, jg_new, _ = seg.evaluate(y)
+        res_new = float(np.max(np.abs(f_new)))
+        if not res_new < res:
+            break
+        x, f, jg, res = y, f_new, jg_new, res_new
+    return x
+
+
 def _at_branch(seg: _Segment, x_b: FloatArray, tau: FloatArray, steps: int) -> _ContinuationResult:
     """The target is the branch point x_b: reached there, the pose solved at x_b itself."""
     return _ContinuationResult(True, x_b, tau, steps, "", x_b.copy(), kind="branch point")
@@ -321,7 +350,8 @@ def _locate_branch(seg: _Segment, x0: FloatArray, tau0: FloatArray, x1: FloatArr
     bracket's ends (next to a branch point two curves cross and the corrector could land
     on the other one; a probe whose determinant is out of line with the bracket counts as
     failed), down to a bracket of 1e-5 h; then det and the point are interpolated
-    quadratically through the last three points. Typically within 1e-9 rad.
+    quadratically through the last three points. Typically within 1e-9 rad: the start of
+    :func:`~spherikin.position.branch.solve_branch_point`.
     """
     pts = {0.0: (x0, det0), h: (x1, det1)}
     lo, hi = 0.0, h
@@ -465,7 +495,8 @@ def _result_pose(mech: Mechanism, chain: Chain, seg: _Segment, x: FloatArray, st
     rot = chain.rotations(q)
     axes = chain.axes(rot)
     residual = float(chain.closure(rot))
-    method = "continuation" if branch is None else "continuation, at a branch point"
+    method = "continuation" if branch is None else (
+        "continuation, at a branch point" if branch.kind == "branch point" else "continuation, at a dead centre")
     plan = dyad_plan(mech)
     if plan is not None and branch is None:
         modes, valid, _ = closed_form_all(mech, plan, seg.values_of(x))

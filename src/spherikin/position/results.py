@@ -79,10 +79,13 @@ class PoseSolution:
     steps : int
         Accepted continuation steps.
     dead_centre : DeadCentre or None
-        The input dead centre that stopped the path, if any.
+        The input dead centre that stopped the path, if any; on success, the dead centre
+        or branch point the target is at (within :data:`~spherikin.tolerances.BRANCH_TOL`).
     method : str
-        ``"continuation"`` or ``"continuation, closed form"`` (the branch found by
-        continuation, the pose then taken from the closed form).
+        ``"continuation"``, ``"continuation, closed form"`` (the branch found by
+        continuation, the pose then taken from the closed form), ``"continuation, at a
+        dead centre"`` or ``"continuation, at a branch point"`` (the target is at one: the
+        pose is the one located there).
     cause : str
         Empty on success; otherwise `reason` without the requested input values (e.g.
         ``beyond the dead centre at 172.3 deg reached from the file's pose (...)``): the
