@@ -172,7 +172,8 @@ def design(mech: Mechanism | str, parameters: Mapping[str, Sequence[float]] | No
            inputs: Mapping[str, Sequence[float]] | None = None, *, degrees: bool = False, tol: float = TOL,
            step: float | None = None, out: str | os.PathLike[str] | None = None, scheduler: Any = "inline",
            chunk: int = 8, resume: bool = False, progress: Callable[[int, int], None] | None = None,
-           dims: Mapping[str, Sequence[float]] | None = None, fixed: Mapping[str, float] | None = None) -> Any:
+           dims: Mapping[str, Sequence[float]] | None = None, fixed: Mapping[str, float] | None = None,
+           certify: float | None = None) -> Any:
     """A design grid: for every combination of joint-axis angles (or of a family's
     dimensions), the singularity-free range of each input (dask.distributed where a
     scheduler is given).
@@ -205,21 +206,27 @@ def design(mech: Mechanism | str, parameters: Mapping[str, Sequence[float]] | No
         Designs per task.
     resume : bool
     progress : callable (done, total), optional
+    certify : float, optional
+        Also prove each design's widest type II-free interval (``certified_widest_free_ii``,
+        ``certified_full_turn``; :func:`spherikin.certify`), boxes down to this width
+        (radians, degrees with `degrees`).
 
     Returns
     -------
     xarray.Dataset
     """
     check_tol(tol)
+    width = None if certify is None else _angle(certify, degrees)
     if dims is not None:
-        return _family_design(mech, dims, fixed, inputs, degrees, tol, step, out, scheduler, chunk, resume, progress)
+        return _family_design(mech, dims, fixed, inputs, degrees, tol, step, out, scheduler, chunk, resume, progress,
+                              width)
     if not isinstance(mech, Mechanism) or parameters is None:
         raise InputError("expected a Mechanism and parameters, or a family name and dims", "parameters")
     params = tuple(parse_parameter(f"{name}={a!r}:{b!r}:{c!r}", mech)
                    for name, (a, b, c) in _degrees(parameters, degrees, "parameters").items())
     given = {n: Axis(n, *r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
     step_deg = 2.0 if step is None else (float(step) if degrees else math.degrees(float(step)))
-    spec = DesignSpec(params, default_inputs(mech, given, step_deg), tol)
+    spec = DesignSpec(params, default_inputs(mech, given, step_deg), tol, width)
     return run_design(mech, spec, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
 
 
@@ -236,14 +243,16 @@ def _fixed_texts(fixed: Mapping[str, float] | None, degrees: bool) -> list[str]:
 
 def _family_design(family: Any, dims: Mapping[str, Sequence[float]], fixed: Mapping[str, float] | None,
                    inputs: Mapping[str, Sequence[float]] | None, degrees: bool, tol: float, step: float | None,
-                   out: Any, scheduler: Any, chunk: int, resume: bool, progress: Any) -> Any:
+                   out: Any, scheduler: Any, chunk: int, resume: bool, progress: Any,
+                   certify: float | None = None) -> Any:
     from .design_dims import family_spec, run_family_design
 
     texts = [f"{k}={_angle(a, degrees)!r}:{_angle(b, degrees)!r}:{_angle(c, degrees)!r}"
              for k, (a, b, c) in dims.items()]
     ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
     step_deg = 2.0 if step is None else _angle(step, degrees)
-    spec, mech = family_spec(str(family), texts, _fixed_texts(fixed, degrees), ranges, tol, step_deg)  # type: ignore[arg-type]
+    spec, mech = family_spec(str(family), texts, _fixed_texts(fixed, degrees), ranges, tol, step_deg,  # type: ignore[arg-type]
+                             certify=certify)
     return run_family_design(spec, mech, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
 
 
@@ -252,7 +261,7 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
              inputs: Mapping[str, Sequence[float]] | None = None, degrees: bool = False, tol: float = TOL,
              seed: int = 0, maxiter: int = 30, popsize: int = 8, scheduler: Any = "inline", chunk: int = 4,
              out: str | os.PathLike[str] | None = None, history: str | os.PathLike[str] | None = None,
-             progress: Callable[[int, float], None] | None = None) -> Any:
+             progress: Callable[[int, float], None] | None = None, certify: float | None = None) -> Any:
     """Optimise a family's dimensions by differential evolution (:mod:`spherikin.design_opt`).
 
     Parameters
@@ -274,6 +283,9 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
         The mechanism file of the best design (.yaml or .json).
     history : path, optional
         A NetCDF file of every design evaluated (docs/json.md).
+    certify : float, optional
+        Prove the best design's widest type II-free intervals (``summary()["certified"]``),
+        boxes down to this width (radians, degrees with `degrees`).
 
     Returns
     -------
@@ -290,7 +302,7 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
     ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
     prob = problem(family, texts, _fixed_texts(fixed, degrees), objective, constraints, ranges, tol)  # type: ignore[arg-type]
     result = run_optimize(prob, seed=seed, maxiter=maxiter, popsize=popsize, scheduler=scheduler, chunk=chunk,
-                          progress=progress)
+                          progress=progress, certify=None if certify is None else _angle(certify, degrees))
     if out is not None:
         Path(out).write_text(best_file(prob, result, Path(out).suffix), encoding="utf-8")
     if history is not None:
