@@ -6,7 +6,9 @@ coords
     The output's coordinates: R from the file's pose, tilt-and-torsion angles, rotation
     vectors; a point output's azimuth and elevation.
 legs
-    The legs (chains from the frame to the output) and their closed-form or numeric poses.
+    The legs (chains from the output's reference to the output) and their closed-form poses.
+numeric
+    The numeric solve of the other legs, batched over outputs (``ik`` and the grid).
 jacobian
     The output Jacobian J, its condition number, the parallel and serial Jacobians A, B.
 ik
@@ -22,7 +24,7 @@ curves
 dataset
     The workspace file (streamed NetCDF), its summary (fractions, free tilt, GCI).
 
-Imports run one way: coords, legs <- jacobian <- ik <- grid <- scalar <- curves <- dataset.
+Imports run one way: coords, legs <- numeric, jacobian <- ik <- grid <- scalar <- curves <- dataset.
 """
 
 from .coords import Orientation, OutputFrame, output_frame, requested
