@@ -11,6 +11,7 @@ is left as it was).
 from __future__ import annotations
 
 import errno
+import json
 import os
 import re
 import subprocess
@@ -18,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from spherikin.cli import main
@@ -201,7 +203,7 @@ def test_the_report_refuses_data_of_another_mechanism(tmp_path: Path, capsys: py
     import xarray as xr
 
     from spherikin.plot.report import check_data_mechanism
-    from spherikin.spec import builtin_text, load_mechanism
+    from spherikin.spec import builtin_text, load_mechanism, mechanism_as_dict
 
     data = tmp_path / "fb.nc"
     assert run_cli(["sweep", "four-bar", "--input", "A=0:10:5", "--out", str(data), "--no-progress"], capsys)[0] == 0
@@ -210,8 +212,11 @@ def test_the_report_refuses_data_of_another_mechanism(tmp_path: Path, capsys: py
     one_error(status, stdout, err, re.escape(f"--data {str(data)!r}: the dataset is of another mechanism (its links"))
     assert not (tmp_path / "r.html").exists()
     # the same links and joints, another dimension: another mechanism too
-    moved = tmp_path / "moved.yaml"
-    moved.write_text(builtin_text("four-bar").replace("0.8743548076", "0.8743", 1), encoding="utf-8")
+    moved = tmp_path / "moved.json"
+    data_moved = mechanism_as_dict(load_mechanism("four-bar"))
+    axis = np.asarray(data_moved["joints"][0]["axis"]) + [0.0, 1e-3, 0.0]
+    data_moved["joints"][0]["axis"] = list(axis / np.linalg.norm(axis))
+    moved.write_text(json.dumps(data_moved), encoding="utf-8")
     status, stdout, err = run_cli(["report", str(moved), "--data", str(data), "--frames", "2",
                                    "--out", str(tmp_path / "r.html")], capsys)
     one_error(status, stdout, err, r"the axis of joint 'A': the dimensions differ")

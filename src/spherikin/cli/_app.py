@@ -7,6 +7,7 @@ import inspect
 import json
 import math
 import os
+import signal
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -85,7 +86,14 @@ def _checking_outputs(callback: Callable[..., Any]) -> Callable[..., Any]:
     @functools.wraps(callback)
     def run(*args: Any, **kwargs: Any) -> Any:
         check_outputs(kwargs)
-        return callback(*args, **kwargs)
+        try:
+            return callback(*args, **kwargs)
+        except KeyboardInterrupt:
+            # one line, unless the command said where its results are (it then hands the
+            # next Ctrl-C to spherikin.interrupts.exit_on_next_interrupt)
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                err_console.print("interrupted", highlight=False)
+            raise
 
     run._outputs_checked = True  # type: ignore[attr-defined]
     return run

@@ -328,7 +328,7 @@ def check_data_mechanism(dataset: Any, mech: Mechanism, data: str | Path) -> Non
     """Refuse a dataset computed for another mechanism than `mech`.
 
     The dataset's ``spec`` attribute holds its mechanism (file form); where it has none,
-    its ``inputs`` and joint-angle variables are compared with `mech`'s.
+    its ``inputs`` attribute and its swept dimensions are compared with `mech`'s inputs.
 
     Raises
     ------
@@ -345,11 +345,12 @@ def check_data_mechanism(dataset: Any, mech: Mechanism, data: str | Path) -> Non
     if isinstance(stored, dict):
         reason = _data_difference(stored, mechanism_as_dict(mech))
     else:
+        from .maps import input_dims
+
         inputs = str(dataset.attrs.get("inputs", ",".join(mech.inputs))).split(",")
-        missing = [j.name for j in mech.joints if f"angle_{j.name}" not in dataset.variables]
-        if inputs != list(mech.inputs) or missing:
-            reason = f"its inputs {inputs}, this mechanism's {list(mech.inputs)}" if inputs != list(mech.inputs) \
-                else f"it has no angles of joints {missing}"
+        swept = [d for d in input_dims(dataset) if d not in mech.inputs]
+        if inputs != list(mech.inputs) or swept:
+            reason = f"its inputs {inputs if not swept else swept}, this mechanism's {list(mech.inputs)}"
     if reason is not None:
         raise InputError(f"the dataset is of another mechanism ({reason}); give a sweep or map of this one", "data",
                          value=str(data))
