@@ -288,9 +288,9 @@ class Evaluator:
                 table = np.empty(len(found), dtype=object)
                 for i, f in enumerate(found):
                     table[i] = f
-                table = table.reshape(shape)
-                ok &= np.vectorize(len, otypes=[int])(table) > 0 if table.size else np.zeros(shape, dtype=bool)
-                sols.append(table)
+                cells = table.reshape(shape)
+                ok &= np.vectorize(len, otypes=[int])(cells) > 0 if cells.size else np.zeros(shape, dtype=bool)
+                sols.append(cells)
             elif leg.kind == "dyad":
                 plus, minus, disc = dyad_solutions(leg, base)
                 ok &= np.isfinite(plus[..., 0])

@@ -253,12 +253,12 @@ def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray |
             if quiet[b] >= QUIET or len(found[b]) > 64:
                 active[b] = False
     out = []
-    for b in range(n_out):
-        if found[b] and min(free[b]) > 0:
-            raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free[b])} degree(s) "
+    for o in range(n_out):
+        if found[o] and min(free[o]) > 0:
+            raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free[o])} degree(s) "
                              "of freedom")
-        found[b].sort(key=lambda item: tuple(np.round(item[1], 9)))
-        out.append([ax for ax, _ in found[b]])
+        found[o].sort(key=lambda item: tuple(np.round(item[1], 9)))
+        out.append([ax for ax, _ in found[o]])
     return out
 
 
