@@ -398,7 +398,8 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
 def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth: Sequence[float] | None = None, *,
                   torsion: float | None = None, elevation: Sequence[float] | None = None, mode: str | None = None,
                   degrees: bool = False, axis: Sequence[float] | None = None, tol: float = TOL,
-                  out: str | os.PathLike[str] | None = None, curves: bool = True,
+                  out: str | os.PathLike[str] | None = None, curves: bool = True, method: str = "auto",
+                  condition_limit: float = 10.0, resume: bool = False,
                   progress: Callable[[str, int, int], None] | None = None) -> Any:
     """The orientation workspace at one torsion, per working mode (``spherikin workspace``).
 
@@ -424,6 +425,12 @@ def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth:
         Also write the NetCDF file there (written chunk by chunk).
     curves : bool
         Trace the singularity curves.
+    method : {"auto", "numeric"}
+        "numeric": every leg solved numerically (``--numeric``).
+    condition_limit : float
+        The condition number of ``ill_conditioned_fraction`` (``--condition-limit``).
+    resume : bool
+        Complete the file `out` of an interrupted run (``--resume``).
     progress : callable (stage, done, total), optional
 
     Returns
@@ -440,8 +447,8 @@ def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth:
 
     sigma = None if torsion is None else (float(torsion) if degrees else math.degrees(float(torsion)))
     spec = workspace_spec(mech, tilt=deg(tilt), azimuth=deg(azimuth), torsion=sigma, elevation=deg(elevation),
-                          mode=mode, tol=tol, axis=axis)
-    return run_workspace(mech, spec, out, curves=curves, progress=progress)
+                          mode=mode, tol=tol, axis=axis, method=method, condition_limit=condition_limit)
+    return run_workspace(mech, spec, out, curves=curves, resume=resume, progress=progress)
 
 
 def open_dataset(path: str | os.PathLike[str]) -> Any:
