@@ -257,3 +257,17 @@ def test_serve_refuses_a_bad_file_as_the_command_line_does(capsys, tmp_path: Pat
     status, _, err = _cli(capsys, ["serve", str(bad), "--port", "0"])
     _, _, expected = _cli(capsys, ["analyze", str(bad)])
     assert status == 2 and err == expected and "invalid YAML" in err
+
+
+def test_near_pole_labels_take_different_sides(url) -> None:
+    from spherikin.serve.core import NEAR
+
+    _, info = post(url, "/api/mechanism", {"mechanism": "shaper"})
+    _, p = post(url, "/api/pose", {"mechanism": "shaper", "inputs": {"A": 40}, "view": info["view"]})
+    n = len(info["links"])
+    marks = []
+    for t in p["traces"][n + 2:n + 4]:
+        marks += [(_unit(xyz), side) for *xyz, side in zip(t["x"], t["y"], t["z"], t["textposition"])]
+    close = [(a, b) for i, a in enumerate(marks) for b in marks[i + 1:] if a[0] @ b[0] > math.cos(NEAR)]
+    assert close, "the shaper at A = 40 has poles within 8 degrees of each other"
+    assert all(a[1] != b[1] for a, b in close)

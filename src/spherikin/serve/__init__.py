@@ -81,7 +81,9 @@ def serve(mech: str, sock: socket.socket, ready: Any = None) -> None:
     from .app import create_app
 
     host = sock.getsockname()[0]
-    trusted = [h for h in LOOPBACK] if is_loopback(host) else None
+    # on the loopback address, only requests that name it (no DNS rebinding); IPv6 hosts
+    # are written [::1], which the middleware does not read: no guard there
+    trusted = ["127.0.0.1", "localhost", host] if is_loopback(host) and ":" not in host else None
     app = create_app(mech, trusted_hosts=trusted)
     config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="off")
     server = uvicorn.Server(config)

@@ -258,6 +258,27 @@ def _polyline(chunks: list[np.ndarray]) -> list[list[float | None]]:
     return xyz
 
 
+#: Where a pole's label goes beside its mark, in the order tried.
+SIDES = ("top right", "bottom right", "top left", "middle right", "middle left", "top center", "bottom center",
+         "bottom left")
+#: Marks closer than this (radians) share no side of their labels.
+NEAR = math.radians(8.0)
+
+
+def label_sides(joints: list[np.ndarray], poles: list[np.ndarray]) -> list[str]:
+    """A side for each pole's label: the first of :data:`SIDES` that no earlier pole
+    within :data:`NEAR`, and no joint (labelled bottom left), has taken."""
+    taken: list[tuple[np.ndarray, str]] = [(j / np.linalg.norm(j), "bottom left") for j in joints]
+    out = []
+    for p in poles:
+        u = p / np.linalg.norm(p)
+        used = {side for q, side in taken if float(np.dot(u, q)) > math.cos(NEAR)}
+        side = next((s for s in SIDES if s not in used), SIDES[0])
+        taken.append((u, side))
+        out.append(side)
+    return out
+
+
 def scene_traces(mech: Mechanism, result: Any, view: np.ndarray) -> list[dict[str, Any]]:
     """The per-pose traces of the 3-D view, in :func:`sphere_figure`'s order: each link,
     the guides, the joints, the primary and the secondary poles, the Kennedy circles."""
@@ -275,11 +296,16 @@ def scene_traces(mech: Mechanism, result: Any, view: np.ndarray) -> list[dict[st
     out.append({"x": [round(float(p[0]), 5) for p in pts], "y": [round(float(p[1]), 5) for p in pts],
                 "z": [round(float(p[2]), 5) for p in pts], "text": [labels.get(id(j.point), "") for j in scene.joints],
                 "hovertext": [f"joint {j.name} ({j.type})" for j in scene.joints]})
+    # one label per place (coincident poles read P10 = P31), in the primary trace where one is primary
+    out[-1]["textposition"] = ["bottom left"] * len(pts)
+    primaries = {q.label for q in scene.poles if q.primary}
+    groups = [(visible_end(p, view), t, any(n in primaries for n in t.split(" = "))) for p, t in pole_labels(scene.poles)]
+    sides = label_sides([np.asarray(p) for p in pts], [p for p, _, _ in groups])
     for primary in (True, False):
-        marks = [(visible_end(p, view), t) for p, t in pole_labels([q for q in scene.poles if q.primary == primary])]
-        out.append({"x": [round(float(p[0]), 5) for p, _ in marks], "y": [round(float(p[1]), 5) for p, _ in marks],
-                    "z": [round(float(p[2]), 5) for p, _ in marks], "text": [t for _, t in marks],
-                    "hovertext": [t for _, t in marks]})
+        marks = [(p, t, side) for (p, t, kind), side in zip(groups, sides) if kind == primary]
+        out.append({"x": [round(float(p[0]), 5) for p, _, _ in marks], "y": [round(float(p[1]), 5) for p, _, _ in marks],
+                    "z": [round(float(p[2]), 5) for p, _, _ in marks], "text": [t for _, t, _ in marks],
+                    "hovertext": [t for _, t, _ in marks], "textposition": [side for _, _, side in marks]})
     x, y, z = _polyline([circle_points(k.normal, math.pi / 2, 73) for k in scene.kennedy])
     out.append({"x": x, "y": y, "z": z})
     return out

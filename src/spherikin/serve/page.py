@@ -233,6 +233,8 @@ _SCRIPT = r"""
     cur.pose = p;
     var t = p.traces, k = ["x", "y", "z", "text", "hovertext"], upd = {};
     k.forEach(function (key) { upd[key] = t.map(function (tr) { return tr[key] || []; }); });
+    var labelled = [], sides = [];
+    t.forEach(function (tr, i) { if (tr.textposition) { labelled.push(cur.info.dynamic[i]); sides.push(tr.textposition); } });
     var names = Object.keys(p.inputs);
     $("angle").textContent = names.map(function (n) { return n + " = " + fmt(p.inputs[n], 2) + "°"; }).join(", ");
     names.forEach(function (n) {
@@ -265,7 +267,9 @@ _SCRIPT = r"""
                  hovertemplate: "%%{x}: %%{y:.3e}<extra></extra>"}];
     markMap();
     return Promise.all([
-      Plotly.restyle($("sphere"), upd, cur.info.dynamic),
+      Plotly.restyle($("sphere"), upd, cur.info.dynamic).then(function () {
+        return Plotly.restyle($("sphere"), {textposition: sides}, labelled);
+      }),
       Plotly.react($("measures"), bars, {margin: {l: 55, r: 10, t: 28, b: 30}, title: {text: "measures (0 where a condition holds)", font: {size: 12}},
                                          xaxis: {type: "category"}, yaxis: {type: "log", exponentformat: "power"}, showlegend: false}, {displaylogo: false})]);
   }
