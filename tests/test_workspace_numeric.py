@@ -251,3 +251,26 @@ def test_the_command_line_resumes_and_solves_numerically(tmp_path, capsys):
     capsys.readouterr()
     assert main(["plot", "--help"]) == 0
     assert "workspace" in capsys.readouterr().out
+
+
+def test_the_agile_eye_is_isotropic_at_home_by_finite_differences():
+    """κ = 1 at home in the home mode, the Jacobian differenced from the forward position
+    analysis (continuation), and the grid's value at tilt 0 agrees."""
+    home = next(m for m in spherikin.ik(EYE, rotvec=(0, 0, 0)).working_modes if m.home)
+    at = EYE.with_axes(home.axes)
+    cols = []
+    h = 1e-6
+    idx = [j for j, jt in enumerate(EYE.joints) if EYE.output.link in jt.links]
+    for name in EYE.inputs:
+        ends = []
+        for s in (1.0, -1.0):
+            pose = spherikin.solve_pose(at, {name: s * h}).axes
+            rot, _ = Rotation.align_vectors(pose[idx], home.axes[idx])
+            ends.append(rot.as_rotvec())
+        cols.append((ends[0] - ends[1]) / (2 * h))
+    s = np.linalg.svd(np.column_stack(cols), compute_uv=False)
+    assert s[0] / s[-1] == pytest.approx(1.0, abs=1e-6)
+    assert home.condition_number == pytest.approx(1.0, abs=1e-9)
+    ds = run_workspace(EYE, workspace_spec(EYE, tilt=(0, 10, 5), azimuth=(-180, 180, 90)), curves=False)
+    k = int(ds.attrs["home_mode"])
+    np.testing.assert_allclose(ds["condition_number"].values[0, :, k], 1.0, atol=1e-9)
