@@ -41,6 +41,8 @@ from ._mpl import new_figure
 INVALID_GREY = "#bdbdbd"
 #: Full turns are ringed on grids of at most this many designs, outlined on larger ones.
 RING_LIMIT = 200
+#: On grids of at most this many designs every class is named (in its deepest cell).
+LABEL_ALL = 36
 #: The Grashof classes' colours on the Pareto panel.
 CLASS_COLORS = {"crank-rocker": "#1f77b4", "double-crank": "#2ca02c", "double-rocker": "#d62728",
                 "rocker-crank": "#9467bd", "triple-rocker": "#ff7f0e", "change point": "#000000"}
@@ -409,10 +411,13 @@ def _class_borders(ax: Any, coords: list[np.ndarray], classes: np.ndarray) -> bo
         largest = regions == (int(np.argmax(sizes)) + 1)
         # the cell farthest from other classes and the grid's edge holds the name
         depth = ndimage.distance_transform_edt(np.pad(largest, 1))[1:-1, 1:-1]
-        if sizes.max() < 4 or depth.max() < 1.4:
+        small = classes.size <= LABEL_ALL
+        if not small and (sizes.max() < 4 or depth.max() < 1.4):
             continue  # too small to hold a name (the change points: a line of cells)
         i, j = np.unravel_index(int(np.argmax(depth)), depth.shape)
-        ax.text(x[i], y[j], name, ha="center", va="center", fontsize=7, zorder=4,
+        ey = _edges(y)
+        lift = 0.3 * (ey[j + 1] - ey[j]) if classes.size <= RING_LIMIT else 0.0  # above the cell's ring
+        ax.text(x[i], y[j] + lift, name, ha="center", va="center", fontsize=7, zorder=4,
                 bbox={"boxstyle": "round,pad=0.2", "facecolor": "white", "edgecolor": "none", "alpha": 0.8})
     return bool(segments)
 
