@@ -324,9 +324,13 @@ class Root(NamedTuple):
     axes: FloatArray | None = None
 
 
-#: The scan of :func:`change_points`: the discriminants' slopes at the multiples of this
+#: The scan of :func:`change_points`: the discriminants at the multiples of this
 #: (radians), whatever the sweep's samples.
 CHANGE_SCAN = np.radians(1.0)
+#: A scanned local minimum of a discriminant is refined where the parabola through it
+#: and its two neighbours comes within this of 0 (the parabola's error over two scan
+#: steps is below 1e-6 for the discriminants' trigonometric polynomials).
+NEAR_ZERO = 1e-4
 
 
 def change_points(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo: float,
@@ -341,10 +345,10 @@ def change_points(mech: Mechanism, poser: Poser, base: FloatArray, index: int, l
     root of the slope dD/dt (exact to rounding: complex-step,
     :func:`spherikin.position.closed_form.discriminant_slopes`) where the slope changes
     from negative to positive (a local minimum) and D there is within
-    :data:`~spherikin.tolerances.DOUBLE_ROOT_TOL` of 0. The slopes are scanned at the
-    multiples of :data:`CHANGE_SCAN` covering [lo, hi] (not at the sweep's samples, so
-    that the result does not depend on them), then Brent's method to
-    :data:`LOCATE_XTOL`.
+    :data:`~spherikin.tolerances.DOUBLE_ROOT_TOL` of 0. The discriminants are scanned at
+    the multiples of :data:`CHANGE_SCAN` covering [lo, hi] (not at the sweep's samples,
+    so that the result does not depend on them); each local minimum that comes near zero
+    is refined by Brent's method on the slope, to :data:`LOCATE_XTOL`.
 
     Returns
     -------
@@ -357,9 +361,14 @@ def change_points(mech: Mechanism, poser: Poser, base: FloatArray, index: int, l
 def _stationary(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo: float,
                 hi: float) -> list[tuple[float, int, str]]:
     """The change points (kind "III") of :func:`change_points`, and the folds (kind "II")
-    on either side of a local minimum of a discriminant below -DOUBLE_ROOT_TOL: two dead
-    centres so close together that samples may all miss the unassembled gap between them
-    (a four-bar just short of the Grashof equality)."""
+    on either side of a local minimum of a discriminant that dips below
+    -DOUBLE_ROOT_TOL between two scan points where it is positive: two dead centres so
+    close together that samples may all miss the unassembled gap between them (a
+    four-bar just short of the Grashof equality).
+
+    The discriminants are scanned in the compiled closed form; only a local minimum whose
+    parabola through the three scan points about it comes within :data:`NEAR_ZERO` of 0
+    is refined, by Brent's method on the complex-step slope."""
     plan = dyad_plan(mech)
     if plan is None or not poser.closed or not hi >= lo:
         return []
@@ -368,52 +377,42 @@ def _stationary(mech: Mechanism, poser: Poser, base: FloatArray, index: int, lo:
     grid = (first + np.arange(int(np.ceil(hi / CHANGE_SCAN) + 1 - first) + 1)) * CHANGE_SCAN
     vec = np.repeat(np.asarray(base, dtype=float)[None], len(grid), axis=0)
     vec[:, index] = grid
-    disc, slope = discriminant_slopes(mech, plan, vec, signs, index)
+    disc = poser.poses(vec)[1]
+    if disc is None or disc.shape[0] < 3:
+        return []
 
     def slope_at(t: float, d: int) -> float:
         return finite(float(discriminant_slopes(mech, plan, _along(base, index, t)[None], signs, index)[1][0, d]))
 
     def disc_at(t: float, d: int) -> float:
-        return finite(float(discriminant_slopes(mech, plan, _along(base, index, t)[None], signs, index)[0][0, d]))
+        return finite(float(poser.discriminants(_along(base, index, t))[d]))
 
     out: list[tuple[float, int, str]] = []
     for d in range(disc.shape[-1]):
-        sl = slope[:, d]
+        y = disc[:, d]
         with np.errstate(invalid="ignore"):
-            turns = np.nonzero((sl[:-1] < 0.0) & (sl[1:] >= 0.0))[0]
-        for k in turns:
-            a, b = float(grid[k]), float(grid[k + 1])
-            t = brent(partial(slope_at, d=d), a, b, float(sl[k]), float(sl[k + 1]))
+            curv = y[:-2] - 2.0 * y[1:-1] + y[2:]
+            lowest = y[1:-1] - (y[2:] - y[:-2]) ** 2 / (8.0 * np.where(curv > 0, curv, np.nan))
+            near = np.nonzero((y[1:-1] <= y[:-2]) & (y[1:-1] <= y[2:]) & (curv > 0) & (lowest <= NEAR_ZERO)
+                              & (np.minimum(y[:-2], y[2:]) > -DOUBLE_ROOT_TOL))[0] + 1
+        for k in near:
+            a, b = float(grid[k - 1]), float(grid[k + 1])
+            sl = discriminant_slopes(mech, plan, vec[[k - 1, k, k + 1]], signs, index)[1][:, d]
+            j = 0 if sl[1] >= 0.0 else 1  # the half of [a, b] where the slope turns
+            t = brent(partial(slope_at, d=d), float(grid[k - 1 + j]), float(grid[k + j]), float(sl[j]),
+                      float(sl[j + 1]))
             if t is None:
                 continue
-            value = disc_at(t, d)
+            value = float(discriminant_slopes(mech, plan, _along(base, index, t)[None], signs, index)[0][0, d])
             if abs(value) <= DOUBLE_ROOT_TOL:
                 if lo - BRANCH_TOL <= t <= hi + BRANCH_TOL and not any(abs(t - u) <= BRANCH_TOL for u, *_ in out):
                     out.append((t, d, "III"))
-                continue
-            if value > 0.0:
-                continue
-            for side in (-1.0, 1.0):
-                fold = _outward(partial(disc_at, d=d), t, value, side)
-                if fold is not None and lo <= fold <= hi:
-                    out.append((fold, d, "II"))
+            elif value < 0.0 and min(y[k - 1], y[k + 1]) > 0.0:
+                for u, v, fu, fv in ((a, t, float(y[k - 1]), value), (t, b, value, float(y[k + 1]))):
+                    fold = brent(partial(disc_at, d=d), u, v, fu, fv)
+                    if fold is not None and lo <= fold <= hi:
+                        out.append((fold, d, "II"))
     return sorted(out)
-
-
-def _outward(fun: Callable[[float], float], t: float, value: float, side: float) -> float | None:
-    """The root of `fun` (negative at t) nearest t on one side: the step out is doubled
-    from :data:`CHANGE_SCAN` until `fun` is positive, then Brent's method."""
-    width = CHANGE_SCAN / 64.0
-    while width <= np.pi:
-        u = t + side * width
-        try:
-            fu = fun(u)
-        except Unassembled:
-            return None
-        if fu > 0.0:
-            return brent(fun, min(t, u), max(t, u), value if side > 0 else fu, fu if side > 0 else value)
-        width *= 2.0
-    return None
 
 
 def _fold_between(mech: Mechanism, poser: Poser, base: FloatArray, index: int, a: float, b: float,
