@@ -129,7 +129,7 @@ def test_analyze_and_continuation_at_the_flat_pose(design: int, pose: float, tmp
     assert abs(beyond.dead_centre.values["A"] - R(offset)) <= 1e-12
     assert "beyond a branch point" in beyond.reason
     # at the branch point: reached, to full precision, with all four axes on one great circle
-    for target in (R(offset), R(offset) + direction * 0.5 * BRANCH_TOL):
+    for target in (R(offset), R(offset) + direction * 0.5 * BRANCH_TOL, R(offset) - direction * 0.5 * BRANCH_TOL):
         at = solve_pose(mech, {"A": target})
         assert at.success, at.reason
         assert at.residual <= 1e-14
@@ -194,7 +194,8 @@ def test_dead_centres_located_and_typed(tmp_path: Path, capsys: pytest.CaptureFi
         assert abs(sol.dead_centre.values["A"] - offset) <= 1e-12
         assert "beyond the dead centre" in sol.reason
         # at the dead centre (to rounding of the closed form): reached there, analysed as type II
-        for target in (offset, offset + math.copysign(0.5 * BRANCH_TOL, offset)):
+        for target in (offset, offset + math.copysign(0.5 * BRANCH_TOL, offset),
+                       offset - math.copysign(0.5 * BRANCH_TOL, offset)):
             at = solve_pose(mech, {"A": target})
             assert at.success and "at a dead centre" in at.method, at.reason
             assert at.residual <= 1e-14

@@ -61,7 +61,7 @@ FOLD_START_TOL = 1e-9
 
 #: Smallest singular value of dF/dq_free (relative) below which the pose at a target is
 #: checked for a branch point there (:func:`_branch_at_target`).
-NEAR_BRANCH = 1e-6
+NEAR_BRANCH = 1e-8
 
 #: Newton corrector: residual to reach, iterations allowed.
 CORRECTOR_TOL = 1e-13
