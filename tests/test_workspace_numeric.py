@@ -274,3 +274,32 @@ def test_the_agile_eye_is_isotropic_at_home_by_finite_differences():
     ds = run_workspace(EYE, workspace_spec(EYE, tilt=(0, 10, 5), azimuth=(-180, 180, 90)), curves=False)
     k = int(ds.attrs["home_mode"])
     np.testing.assert_allclose(ds["condition_number"].values[0, :, k], 1.0, atol=1e-9)
+
+
+def test_checkpoints_keep_the_blocks_done(tmp_path, monkeypatch):
+    """While the run goes on, OUT is a whole file with the blocks done so far (a killed run
+    keeps them), and resuming from it gives the file of one run."""
+    import shutil
+
+    import netCDF4
+
+    from spherikin.workspace import dataset as wd
+
+    monkeypatch.setattr(wd, "CHECKPOINT_SECONDS", 0.0)
+    spec = workspace_spec(WRIST, tilt=(0, 30, 5), azimuth=(-180, 180, 30))
+    out, kept = tmp_path / "ws.nc", tmp_path / "kept.nc"
+    seen = []
+
+    def look(stage: str, done: int, total: int) -> None:
+        if stage == "poses" and done < total and not seen:
+            shutil.copyfile(out, kept)  # what a kill now would leave
+            with netCDF4.Dataset(kept) as nc:
+                seen.append((int(nc.complete), np.asarray(nc["computed"][:]).all(axis=(1, 2))))
+
+    whole = run_workspace(WRIST, spec, out, rows_per_block=2, progress=look)
+    complete, rows = seen[0]
+    assert complete == 0 and rows[:2].all() and not rows[2:].any()
+    resumed = run_workspace(WRIST, spec, kept, rows_per_block=2, resume=True)
+    for name in whole.data_vars:
+        if whole[name].dims and whole[name].dims[0] == "tilt":
+            np.testing.assert_array_equal(whole[name].values, resumed[name].values, err_msg=name)

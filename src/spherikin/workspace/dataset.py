@@ -44,7 +44,7 @@ from ..errors import InputError
 from ..model import Mechanism
 from ..sweeps.dataset import Layout, Variable
 from ..sweeps.grid import Axis
-from ..sweeps.stream import GridFile
+from ..sweeps.stream import GridFile, OutLock
 from .curves import (
     Curve,
     Seed,
@@ -72,6 +72,9 @@ FloatArray = NDArray[np.float64]
 BLOCK_OUTPUTS = 4096
 #: The same where legs are solved numerically (slower: the progress moves per block).
 NUMERIC_BLOCK_OUTPUTS = 256
+#: Seconds between checkpoints: ``OUT`` replaced by a copy of the part file as it is
+#: (:meth:`~spherikin.sweeps.stream.GridFile.checkpoint`), so that a killed run keeps them.
+CHECKPOINT_SECONDS = 10.0
 
 _COORDS = {
     "tilt": "tilt theta of the output link (tilt and torsion, Bonev-Gosselin)",
@@ -254,6 +257,13 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
     path = os.fspath(out)
     if os.path.isdir(path) or not os.path.isdir(os.path.dirname(os.path.abspath(path))):
         raise InputError("expected a file in an existing directory", "out", value=path)
+    with OutLock(path):
+        return _run(mech, spec, path, curves, rows_per_block, resume, progress)
+
+
+def _run(mech: Mechanism, spec: WorkspaceSpec, path: str, curves: bool, rows_per_block: int | None, resume: bool,
+         progress: Callable[[str, int, int], None] | None) -> Any:
+    """:func:`run_workspace` on the file `path`, under its lock."""
     ev = Evaluator.of(mech, spec)
     lay = workspace_layout(mech, ev, spec)
     n_rad, n_az, n_modes = spec.shape
@@ -284,6 +294,8 @@ def run_workspace(mech: Mechanism, spec: WorkspaceSpec, out: str | os.PathLike[s
             else:
                 values, data = compute_rows(ev, spec, block)
                 grid.write(block, values)
+                if k < len(blocks) - 1 and grid.due(CHECKPOINT_SECONDS):
+                    grid.checkpoint()
             sums.add(block, values, weights[block])
             if trace:
                 assert data is not None
