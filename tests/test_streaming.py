@@ -104,3 +104,146 @@ def test_local_cluster_equals_in_process(tmp_path, name, ranges):
                                   processes=True) as cluster, distributed.Client(cluster) as client:
         there = sw.run(mech, spec, tmp_path / "there.nc", chunk_points=40, scheduler=client).load()
     xr.testing.assert_identical(here, there)
+
+
+@pytest.mark.parametrize(("name", "ranges"), [
+    ("four-bar", {"A": (0, 360, 0.5)}),
+    ("5r", {"A1": (-60, 60, 2), "A2": (-60, 60, 2)}),
+    ("3-rrr", {"A1": (-20, 20, 4)}),
+])
+def test_the_summary_kept_while_writing_equals_the_one_computed_from_the_file(tmp_path, name, ranges):
+    from spherikin.sweeps.compute import run_file
+
+    mech = load_mechanism(name)
+    spec = sw.spec_from_ranges(ranges)
+    kept = run_file(mech, spec, tmp_path / "s.nc", chunk_points=97)
+    kept.pop("branch_method")
+    ds = sw.open_dataset(tmp_path / "s.nc")
+    assert "summary" in ds.attrs
+    assert sw.summarize(ds) == kept
+    assert sw.summarize(ds, stored=False) == kept  # every count and extreme from the variables
+
+
+def test_an_interrupted_file_summarises_what_it_computed(tmp_path):
+    mech = load_mechanism("5r")
+    spec = sw.spec_from_ranges({"A1": (-50, 50, 2), "A2": (-50, 50, 2)})
+
+    def stop(stage: str, done: int, total: int) -> None:
+        if stage == "poses" and done >= total // 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sw.run(mech, spec, tmp_path / "p.nc", chunk_points=51 * 4, progress=stop)
+    ds = sw.open_dataset(tmp_path / "p.nc")
+    stored = sw.summarize(ds)
+    assert 0 < stored["computed"] < stored["samples"]
+    assert stored == sw.summarize(ds, stored=False)
+
+
+def test_resume_reads_the_chunks_done_and_computes_only_the_rest(tmp_path, monkeypatch):
+    from spherikin.sweeps import compute
+
+    mech = load_mechanism("four-bar")
+    spec = sw.spec_from_ranges({"A": (0, 360, 0.5)})
+    full, part = tmp_path / "full.nc", tmp_path / "part.nc"
+    sw.run(mech, spec, full, chunk_points=100)
+    seen: list[int] = []
+    real = compute.chunk_variables
+
+    def counted(mech, spec, poser, rows):
+        seen.append(rows.start)
+        return real(mech, spec, poser, rows)
+
+    monkeypatch.setattr(compute, "chunk_variables", counted)
+
+    def stop(stage: str, done: int, total: int) -> None:
+        if stage == "poses" and done >= total // 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sw.run(mech, spec, part, chunk_points=100, progress=stop)
+    first = list(seen)
+    seen.clear()
+    sw.run(mech, spec, part, chunk_points=100, resume=True)
+    n_chunks = -(-spec.shape[0] // 100)
+    assert sorted(first + seen) == [100 * k for k in range(n_chunks)]  # each chunk computed once
+    with xr.open_dataset(part) as a, xr.open_dataset(full) as b:
+        xr.testing.assert_identical(a.load(), b.load())
+    seen.clear()
+    sw.run(mech, spec, part, chunk_points=100, resume=True)  # complete: nothing computed, nothing changed
+    assert seen == []
+    with xr.open_dataset(part) as a, xr.open_dataset(full) as b:
+        xr.testing.assert_identical(a.load(), b.load())
+
+
+def test_resuming_a_complete_file_costs_a_small_part_of_a_run(tmp_path):
+    # through run_file, the command line's path (the Dataset is not opened)
+    import time
+
+    from spherikin.sweeps.compute import run_file
+
+    mech = load_mechanism("5r")
+    spec = sw.spec_from_ranges({"A1": (-60, 60, 0.25), "A2": (-60, 60, 0.25)})
+    run_file(mech, sw.spec_from_ranges({"A1": (-6, 6, 1), "A2": (-6, 6, 1)}), tmp_path / "warm.nc")
+    begin = time.perf_counter()
+    whole = run_file(mech, spec, tmp_path / "m.nc")
+    fresh = time.perf_counter() - begin
+    begin = time.perf_counter()
+    again = run_file(mech, spec, tmp_path / "m.nc", resume=True)
+    resumed = time.perf_counter() - begin
+    assert again == whole
+    assert resumed < 0.1 * fresh, (resumed, fresh)
+
+
+def test_a_checkpoint_is_a_whole_file_of_what_was_computed(tmp_path):
+    mech = load_mechanism("four-bar")
+    spec = sw.spec_from_ranges({"A": (0, 360, 0.5)})
+    out = tmp_path / "s.nc"
+    looked: list[int] = []
+
+    def look(stage: str, done: int, total: int) -> None:
+        if stage == "poses" and 0 < done < total and out.exists():
+            with xr.open_dataset(out) as ds:  # the checkpoint, while the run goes on
+                assert int(ds.attrs["complete"]) == 0
+                n = int(ds["computed"].values.sum())
+                assert sw.summarize(ds)["computed"] == n
+                assert int(ds["type"].values[~ds["computed"].values.astype(bool)].max(initial=-1)) == -1
+                looked.append(n)
+
+    sw.run(mech, spec, out, chunk_points=100, checkpoint_seconds=0.0, progress=look)
+    assert looked and looked == sorted(looked) and looked[-1] > 0
+
+
+def test_two_runs_on_one_file_are_refused(tmp_path):
+    from spherikin.errors import InputError
+    from spherikin.sweeps.stream import OutLock
+
+    out = tmp_path / "s.nc"
+    mech = load_mechanism("four-bar")
+    with OutLock(out), pytest.raises(InputError, match="another run"):
+        sw.run(mech, sw.spec_from_ranges({"A": (0, 10, 1)}), out)
+    sw.run(mech, sw.spec_from_ranges({"A": (0, 10, 1)}), out)  # released
+    assert not (tmp_path / "s.nc.lock").exists()
+
+
+def test_a_full_disk_is_one_message_naming_the_file(tmp_path, monkeypatch):
+    import errno
+
+    from spherikin.errors import InputError
+    from spherikin.sweeps import stream
+
+    mech = load_mechanism("four-bar")
+    real = stream.GridFile.write
+    calls = {"n": 0}
+
+    def full(self, rows, values):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, rows, values)
+
+    monkeypatch.setattr(stream.GridFile, "write", full)
+    out = tmp_path / "s.nc"
+    with pytest.raises(InputError, match="No space left"):
+        sw.run(mech, sw.spec_from_ranges({"A": (0, 360, 1)}), out, chunk_points=50)
+    assert not list(tmp_path.glob("s.nc.part-*"))

@@ -10,7 +10,9 @@ write, a rename), so an interrupt still stops the run at once.
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -43,7 +45,8 @@ def deferred_interrupts() -> Iterator[None]:
 
     previous: dict[int, Any] = {}
     for sig in DEFERRED_SIGNALS:
-        previous[sig] = signal.signal(sig, hold)
+        if signal.getsignal(sig) is not signal.SIG_IGN:  # (a signal ignored stays ignored)
+            previous[sig] = signal.signal(sig, hold)
     try:
         yield
     finally:
@@ -53,4 +56,22 @@ def deferred_interrupts() -> Iterator[None]:
             raise KeyboardInterrupt
 
 
-__all__ = ["DEFERRED_SIGNALS", "deferred_interrupts"]
+def exit_on_next_interrupt(status: int = 130) -> None:
+    """After an interrupt has been handled (the files are written, closed and renamed):
+    make the next Ctrl-C end the process at once, with exit status `status`, whatever
+    it is doing then (printing, shutting down threads)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        return
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        try:
+            sys.stderr.flush()
+        finally:
+            os._exit(status)
+
+    signal.signal(signal.SIGINT, stop)
+
+
+__all__ = ["DEFERRED_SIGNALS", "deferred_interrupts", "exit_on_next_interrupt"]

@@ -51,7 +51,7 @@ from ._app import app, err_console, flag_message
 if _AT_START:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
-__all__ = ["app", "main", "printable"]
+__all__ = ["app", "main", "printable", "run"]
 
 EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3
@@ -75,9 +75,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _ignore_interrupts() -> None:
-    """Ignore further Ctrl-C (the run has stopped, its file is written; it exits now)."""
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """A further Ctrl-C ends the process at once (the run has stopped, its files are
+    written; it exits now)."""
+    from ..interrupts import exit_on_next_interrupt
+
+    exit_on_next_interrupt(130)
 
 
 #: Longest message printed; the rest is counted (a file's error can quote much of it).
@@ -124,6 +126,8 @@ def _main(argv: list[str] | None) -> int:
     try:
         status = app(args=argv, prog_name="spherikin", standalone_mode=False)
         if isinstance(status, int) and status:  # e.g. 130: typer turns Ctrl-C into an exit status
+            if status == 130:
+                _ignore_interrupts()
             return status
     except click.exceptions.UsageError as exc:
         exc.message = printable(exc.message)  # type: ignore[misc]  # it may quote an argument
@@ -174,5 +178,21 @@ def _main(argv: list[str] | None) -> int:
     return 0
 
 
+def run() -> None:  # pragma: no cover - the console script; exits
+    """The ``spherikin`` console script: :func:`main`, then exit at once.
+
+    The files of a command are written and closed before :func:`main` returns; what is
+    left is the interpreter's tear-down (collecting the compiled kernels' objects, which
+    takes seconds), during which a Ctrl-C would kill the process with no word. The
+    output streams are flushed and the process ends with :func:`os._exit`.
+    """
+    status = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        os._exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

@@ -76,7 +76,10 @@ def _progress(enabled: bool) -> Iterator[Any]:
 
 def _interrupted(out: Path) -> None:
     """Say where the partial results are (where there is a file); the caller re-raises
-    (exit status 130)."""
+    (exit status 130). A second Ctrl-C from now on ends the process at once."""
+    from ..interrupts import exit_on_next_interrupt
+
+    exit_on_next_interrupt(130)
     if out.is_file():
         err_console.print(f"the results computed so far are in {escape(str(out))}; "
                           "run the same command with --resume to complete it", highlight=False)

@@ -33,7 +33,7 @@ from .grid import SweepSpec, check_spec, input_vectors, row_chunks
 from .locate import SingularPose, locate_brackets, merge_located
 from .measures import type_i_crossing
 from .poser import Poser
-from .stream import GridFile, OutLock, finished
+from .stream import GridFile, OutLock, WriteError, finished, write_error
 
 FloatArray = NDArray[np.float64]
 
@@ -259,6 +259,11 @@ def run_file(
         try:
             summary = _fill(mech, spec, poser, grid, digest, chunks, progress, checkpoint_seconds, curves,
                             curve_step, scheduler)
+        except (WriteError, OSError) as exc:  # the part file may be broken: keep the last checkpoint
+            grid.discard()
+            if isinstance(exc, WriteError):
+                raise
+            raise write_error(path, exc) from None
         except BaseException:
             grid.close(complete=False, attrs={"summary": json.dumps(digest.tally.as_dict())})
             raise

@@ -20,6 +20,7 @@ from ..backends import NOT_ASSEMBLED, measure_names
 from ..backends.angles import angles_compiled
 from ..backends.jit import HAVE_NUMBA
 from ..errors import InputError
+from ..interrupts import deferred_interrupts
 from ..kinematics.angles import angle_plan, point_paths, pose_angles, wrap
 from ..kinematics.singularity import TYPE_NAMES
 from ..kinematics.velocity import is_square
@@ -238,6 +239,17 @@ def curve_vars(spec: SweepSpec, curves: Sequence[tuple[str, FloatArray]]) -> dic
     return out
 
 
+class WriteError(InputError):
+    """The file could not be written (a full disk, an I/O error); its argument is
+    ``"out"``."""
+
+
+def write_error(path: str, exc: BaseException) -> WriteError:
+    """The WriteError of `exc` (an OSError or netCDF's RuntimeError) writing `path`."""
+    reason = os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno else str(exc)
+    return WriteError(f"cannot write {path!r}: {reason}", "out", value=path)
+
+
 def write_dataset(ds: Any, path: str | os.PathLike[str]) -> None:
     """Write a Dataset to NetCDF atomically, so that the file on disk is always complete.
 
@@ -245,16 +257,25 @@ def write_dataset(ds: Any, path: str | os.PathLike[str]) -> None:
     ----------
     ds : xarray.Dataset
     path : path
-        Written through a temporary file beside it, then renamed over it.
+        Written through a temporary file beside it, then renamed over it. Interrupts
+        are held back meanwhile (:func:`spherikin.interrupts.deferred_interrupts`).
+
+    Raises
+    ------
+    InputError
+        (argument ``"out"``) where the file cannot be written (a full disk, say).
     """
     path = os.fspath(path)
     tmp = f"{path}.part-{os.getpid()}"
-    try:
-        ds.to_netcdf(tmp, engine="netcdf4")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with deferred_interrupts():
+        try:
+            ds.to_netcdf(tmp, engine="netcdf4")
+            os.replace(tmp, path)
+        except (OSError, RuntimeError) as exc:
+            raise write_error(path, exc) from None
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
 
 def open_dataset(path: str | os.PathLike[str], lazy: bool = False) -> Any:
@@ -427,6 +448,7 @@ def _compute(exprs: dict[str, Any]) -> dict[str, Any]:
 __all__ = [
     "Layout",
     "Variable",
+    "WriteError",
     "angle_values",
     "angle_vars",
     "curve_vars",
@@ -437,4 +459,5 @@ __all__ = [
     "summarize",
     "summary_dict",
     "write_dataset",
+    "write_error",
 ]

@@ -147,7 +147,25 @@ def run_chunks(
     Returns
     -------
     xarray.Dataset
+
+    Raises
+    ------
+    InputError
+        (argument ``"out"``) where another run is writing `out`
+        (:class:`~spherikin.sweeps.stream.OutLock`) or it cannot be written.
     """
+    if out is not None:
+        from .stream import OutLock
+
+        with OutLock(out):
+            return _run_chunks(ds, out, todo, compute, store, total, progress, checkpoint_seconds, finish, size)
+    return _run_chunks(ds, out, todo, compute, store, total, progress, checkpoint_seconds, finish, size)
+
+
+def _run_chunks(ds: Any, out: str | os.PathLike[str] | None, todo: Sequence[int],
+                compute: Callable[[Sequence[int]], Iterable[tuple[int, R]]], store: Callable[[Any, int, R], None],
+                total: int, progress: Callable[[int, int], None] | None, checkpoint_seconds: float,
+                finish: Callable[[Any], Any] | None, size: Callable[[int], int] | None) -> Any:
     items = size if size is not None else (lambda k: 1)
     done = total - sum(items(k) for k in todo)
     last = time.monotonic()

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..interrupts import deferred_interrupts
-from .dataset import Layout
+from .dataset import Layout, WriteError, write_error
 
 FloatArray = NDArray[np.float64]
 
@@ -374,7 +374,7 @@ class GridFile:
 
 
 class _WriteFailure:
-    """Turns an OSError (or netCDF's RuntimeError) of a write into an InputError naming
+    """Turns an OSError (or netCDF's RuntimeError) of a write into a WriteError naming
     the file and the reason."""
 
     def __init__(self, path: str) -> None:
@@ -386,8 +386,7 @@ class _WriteFailure:
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         if isinstance(exc, (OSError, RuntimeError)) and not isinstance(exc, InputError):
-            reason = os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno else str(exc)
-            raise InputError(f"cannot write {self.path!r}: {reason}", "out", value=self.path) from None
+            raise write_error(self.path, exc) from None
 
 
 def finished(path: str | os.PathLike[str], layout: Layout) -> dict[str, Any] | None:
@@ -503,4 +502,4 @@ def _read_pid(path: str) -> int | None:
         return None
 
 
-__all__ = ["GridFile", "OutLock", "finished"]
+__all__ = ["GridFile", "OutLock", "WriteError", "finished", "write_error"]
