@@ -215,3 +215,39 @@ def _other_5r() -> spherikin.Mechanism:
     d = mechanism_as_dict(spherikin.load_mechanism("5r"))
     d["joints"][0]["axis"] = _unit([0.92, -0.29, -0.27])
     return mechanism_from_dict(d)
+
+
+# ------------------------------------------------------------------ a wrist's tilt, in output coordinates
+def test_around_orientation_against_the_workspace_free_tilt(tmp_path: Path) -> None:
+    """The certified tilt of the 3-RRP (file mode) is at most the workspace's float free tilt
+    (rays located by bisection) and at least 99 % of it; the witness is type II by the rank truth."""
+    from spherikin.certify.orient import certify_orientation
+    from spherikin.workspace import run_workspace, summarize_workspace, workspace_spec
+
+    mech = spherikin.load_mechanism("3-rrp")
+    res = certify_orientation(mech, min_width=0.2)
+    spec = workspace_spec(mech, tilt=(0, 60, 2), azimuth=(-180, 180, 4))
+    summary = summarize_workspace(run_workspace(mech, spec, tmp_path / "w.nc"))
+    label = "".join("+" if m == 1 else "-" for m in res.mode)
+    free_tilt = next(m for m in summary["modes"] if m["label"] == label)["largest_free_tilt"]
+    assert res.radius <= free_tilt + 1e-9
+    assert res.radius >= 0.99 * free_tilt
+    assert res.witness is not None and res.witness["tilt"] >= res.radius
+    axes = _chart_poses(mech, res)
+    assert int(analyze_poses(mech, axes, engine="numpy")["type"][0]) in (2, 3)
+
+
+def _chart_poses(mech: spherikin.Mechanism, res: object) -> np.ndarray:
+    from spherikin.certify.orient import _Chart
+
+    chart = _Chart(mech, res.torsion, res.mode, ("II",))  # type: ignore[attr-defined]
+    w = res.witness  # type: ignore[attr-defined]
+    return chart.poses(np.array([[w["tilt"], w["azimuth"]]]))
+
+
+def test_around_orientation_is_refused_where_it_cannot_be_proved(capsys: pytest.CaptureFixture[str]) -> None:
+    for name, words in (("5r", "rigid"), ("four-bar", "between the frame and the output")):
+        assert main(["certify", name, "--around-orientation", "0"]) == 2
+        assert words in capsys.readouterr().err
+    assert main(["certify", "3-rrp", "--around-orientation", "0", "--mode", "++"]) == 2
+    assert main(["certify", "3-rrp", "--input", "A1=0:1", "--mode", "+++"]) == 2

@@ -63,6 +63,12 @@ def certify_command(
     around: Annotated[str | None, typer.Option(
         "--around", help="NAME=DEG[,NAME=DEG...]: find the largest certified free box (max-norm radius, "
         "degrees) about this pose instead.")] = None,
+    around_orientation: Annotated[float | None, typer.Option(
+        "--around-orientation", help="TORSION (degrees): a wrist (legs of RRR dyads from the frame to the output "
+        "link): the largest certified free tilt (degrees, any azimuth) about home, tilt 0 at this torsion.")] = None,
+    mode: Annotated[str | None, typer.Option(
+        "--mode", help="With --around-orientation: the working mode, one sign per leg (+-+ or +1,-1,+1; "
+        "default the file's).")] = None,
     hold: Annotated[list[str] | None, typer.Option(
         "--hold", help="NAME=DEG: hold another input at this offset (default 0).")] = None,
     types: Annotated[str, typer.Option("--types", help=_TYPES_HELP)] = "II",
@@ -95,8 +101,16 @@ def certify_command(
     mechanism = load(mech)
     kinds = [t for t in types.split(",") if t.strip()]
     held = parse_input_values(hold, mechanism, "--hold", in_degrees=True)
-    if (input is None) == (around is None):
-        raise InputError("give either --input NAME=LO:HI (a box) or --around NAME=DEG (a pose)")
+    if sum(x is not None for x in (input, around, around_orientation)) != 1:
+        raise InputError("give one of --input NAME=LO:HI (a box), --around NAME=DEG (a pose) or "
+                         "--around-orientation TORSION (a wrist's tilt)")
+    if mode is not None and around_orientation is None:
+        raise InputError("--mode is the working mode of --around-orientation")
+    if around_orientation is not None:
+        if hold or plot is not None or curves is not None:
+            raise InputError("--hold, --plot and --curves are for --input and --around, not --around-orientation")
+        _orientation(mechanism, around_orientation, mode, kinds, min_width, out, json_out)
+        return
     if curves is not None and plot is None:
         raise InputError("--curves draws a map's curves over the paving of --plot; give --plot too")
     if plot is not None:
@@ -166,6 +180,29 @@ def certify_command(
     console.print(f"{cert.seconds:.2f} s", highlight=False)
     if plot is not None:
         console.print(f"wrote {written}", highlight=False)
+
+
+def _orientation(mechanism: object, torsion: float, mode: str | None, kinds: list[str], min_width: float | None,
+                 out: Path | None, json_out: bool) -> None:
+    from ..certify.orient import certify_orientation, orientation_plan
+    from ..workspace.ik import branch_label, parse_branch
+
+    plan = orientation_plan(mechanism)  # type: ignore[arg-type]
+    branch = None if mode is None else parse_branch(mode, len(plan.legs))
+    res = certify_orientation(mechanism, torsion=torsion, mode=branch, types=kinds,  # type: ignore[arg-type]
+                              min_width=0.05 if min_width is None else min_width)
+    data = res.as_dict()
+    if out is not None:
+        out.write_text(_json_text(data))
+    if json_out:
+        print_json(data)
+        return
+    where = "none found" if res.witness is None else \
+        f"tilt={res.witness['tilt']:.4f}, azimuth={res.witness['azimuth']:.4f}"
+    console.print(f"certified free tilt at torsion {res.torsion:g}, mode {branch_label(res.mode)}: "
+                  f"{res.radius:.4f} deg (any azimuth; bounded by {res.limit})", highlight=False)
+    console.print(f"nearest singular witness: {where}", highlight=False)
+    console.print(f"{res.seconds:.2f} s", highlight=False)
 
 
 def _json_text(data: dict[str, object]) -> str:
