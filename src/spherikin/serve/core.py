@@ -258,22 +258,35 @@ def _polyline(chunks: list[np.ndarray]) -> list[list[float | None]]:
     return xyz
 
 
-#: Where a pole's label goes beside its mark, in the order tried.
-SIDES = ("top right", "bottom right", "top left", "middle right", "middle left", "top center", "bottom center",
-         "bottom left")
+#: Where a pole's label goes beside its mark, and its direction on the screen (right, up).
+SIDES = {"top right": (1.0, 1.0), "bottom right": (1.0, -1.0), "top left": (-1.0, 1.0), "bottom left": (-1.0, -1.0),
+         "middle right": (1.0, 0.0), "middle left": (-1.0, 0.0), "top center": (0.0, 1.0), "bottom center": (0.0, -1.0)}
 #: Marks closer than this (radians) share no side of their labels.
 NEAR = math.radians(8.0)
 
 
-def label_sides(joints: list[np.ndarray], poles: list[np.ndarray]) -> list[str]:
-    """A side for each pole's label: the first of :data:`SIDES` that no earlier pole
-    within :data:`NEAR`, and no joint (labelled bottom left), has taken."""
+def label_sides(joints: list[np.ndarray], poles: list[np.ndarray], view: np.ndarray) -> list[str]:
+    """A side for each pole's label, in turn: top right where nothing is near; else, of the
+    sides no mark within :data:`NEAR` has taken (joints are labelled bottom left), the one
+    pointing most away from those marks on the screen of the first view (z up)."""
+    v = np.asarray(view, dtype=float) / np.linalg.norm(view)
+    right = np.cross(-v, [0.0, 0.0, 1.0])
+    right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([0.0, 1.0, 0.0])
+    up = np.cross(right, -v)
     taken: list[tuple[np.ndarray, str]] = [(j / np.linalg.norm(j), "bottom left") for j in joints]
     out = []
     for p in poles:
         u = p / np.linalg.norm(p)
-        used = {side for q, side in taken if float(np.dot(u, q)) > math.cos(NEAR)}
-        side = next((s for s in SIDES if s not in used), SIDES[0])
+        near = [(q, side) for q, side in taken if float(np.dot(u, q)) > math.cos(NEAR)]
+        side = "top right"
+        if near:
+            away = np.zeros(2)
+            for q, _ in near:
+                d = np.array([np.dot(q - u, right), np.dot(q - u, up)])
+                away -= d / (float(np.dot(d, d)) + 1e-12) ** 0.5
+            used = {s for _, s in near}
+            free = [s for s in SIDES if s not in used] or list(SIDES)
+            side = max(free, key=lambda s: float(np.dot(SIDES[s], away)) / math.hypot(*SIDES[s]))
         taken.append((u, side))
         out.append(side)
     return out
@@ -300,7 +313,7 @@ def scene_traces(mech: Mechanism, result: Any, view: np.ndarray) -> list[dict[st
     out[-1]["textposition"] = ["bottom left"] * len(pts)
     primaries = {q.label for q in scene.poles if q.primary}
     groups = [(visible_end(p, view), t, any(n in primaries for n in t.split(" = "))) for p, t in pole_labels(scene.poles)]
-    sides = label_sides([np.asarray(p) for p in pts], [p for p, _, _ in groups])
+    sides = label_sides([np.asarray(p) for p in pts], [p for p, _, _ in groups], view)
     for primary in (True, False):
         marks = [(p, t, side) for (p, t, kind), side in zip(groups, sides) if kind == primary]
         out.append({"x": [round(float(p[0]), 5) for p, _, _ in marks], "y": [round(float(p[1]), 5) for p, _, _ in marks],
