@@ -6,7 +6,9 @@ request that is not to it. Checked: the page loads with no console error; a slid
 to a dead centre changes the angle, the badge and the pole table to what ``spherikin
 analyze --json`` says there; editing a family's arc re-assembles the mechanism (the
 drawn joints are that arc apart); an arc that cannot close shows the family's
-explanation; a click on the 5R's map sets both inputs.
+explanation; a click on the 5R's map sets both inputs; the exports (the analysis JSON of
+the pose shown, the file, a PNG) and an uploaded file (a bad one explained, the last good
+one kept).
 """
 
 from __future__ import annotations
@@ -187,4 +189,37 @@ def test_a_click_on_the_5r_map_sets_both_inputs(browser, url, capsys) -> None:
     assert float(page.input_value("#num-A1")) == a1 and float(page.input_value("#num-A2")) == a2
     assert state["pose"]["analysis"] == _analyze_json(capsys, "5r", {"A1": a1, "A2": a2})
     assert page.errors == []
+    page.context.close()
+
+
+def test_exports_and_an_uploaded_file(browser, url, tmp_path) -> None:
+    from spherikin.spec import builtin_text
+
+    page = _open(browser, url)
+    page.fill("#in-A", "12.5")
+    _idle(page)
+    with page.expect_download() as got:
+        page.click("#export-json")
+    assert json.loads(Path(got.value.path()).read_text()) == _state(page)["pose"]["analysis"]
+    with page.expect_download() as got:
+        page.click("#export-file")
+    assert Path(got.value.path()).read_text() == builtin_text("four-bar")
+    with page.expect_download() as got:
+        page.click("#export-png")
+    assert Path(got.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # a file of one's own: loaded as the server loads it; a bad one is explained
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(builtin_text("four-bar").replace("name: spherical four-bar", "name: my own four-bar"))
+    page.set_input_files("#upload", str(mine))
+    page.wait_for_function("document.getElementById('title').textContent === 'my own four-bar'")
+    _idle(page)
+    assert _state(page)["text"] == mine.read_text() and page.inner_text("#message") == ""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("spherikin: 1\nlinks: [a\n")
+    _, expected = post(url, "/api/mechanism", {"mechanism": bad.read_text()})
+    page.set_input_files("#upload", str(bad))
+    page.wait_for_function("document.getElementById('message').textContent.includes('invalid YAML')")
+    assert page.inner_text("#message") == expected["error"]
+    assert _state(page)["text"] == mine.read_text()  # the last good file stays
+    assert all("status of 400" in e for e in page.errors), page.errors
     page.context.close()
