@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -80,7 +81,7 @@ def wrap(deg: float) -> float:
     return 180.0 if out == -180.0 else out
 
 
-def run_json(args: list[str], capsys: pytest.CaptureFixture[str]) -> dict:
+def run_json(args: list[str], capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
     capsys.readouterr()
     status = main(args)
     out, err = capsys.readouterr()
@@ -95,9 +96,9 @@ def test_sweep_finds_one_type_iii_pose_at_the_flat_pose(design: int, pose: float
     family, arcs = DESIGNS[design]
     flat = flat_angle(arcs)
     path = write_design(tmp_path, family, arcs, pose)
-    # three grids (absolute angles): one with a sample on the flat pose, two without, whose
-    # samples fall differently about it
-    grids = [(flat - 45.0, flat + 45.0, 0.5), (flat - 90.05, flat + 90.0, 0.7),
+    # three grids (absolute angles): a sample on the flat pose, one next to it by rounding
+    # (start + 128 steps of 0.7), and one whose samples fall about it differently per case
+    grids = [(flat - 45.0, flat + 45.0, 0.5), (flat - 89.6, flat + 90.0, 0.7),
              (flat - 33.3 - 0.1 * design, flat + 47.0, 1.3 + 0.01 * POSES.index(pose))]
     for k, (start, stop, step) in enumerate(grids):
         out = tmp_path / f"s{k}.nc"
@@ -212,7 +213,8 @@ def test_fold_pairs_just_short_of_a_change_point(defect: float, xtol: float) -> 
     discriminant known to 1e-16 fixes its root to about 1e-12 there, and so does the
     arccos of the closed form near 180 degrees.)"""
     arcs = (60.0, 30.0, 50.0 + math.degrees(defect), 40.0)
-    mech = mechanism_from_dict(families.four_bar(*(R(x) for x in arcs), R(100.0)))
+    g, a, b, c = (R(x) for x in arcs)
+    mech = mechanism_from_dict(families.four_bar(g, a, b, c, R(100.0)))
     poser = Poser(mech)
     theta = np.radians(np.arange(-179.65, 180.0, 0.7))
     axes = poser.poses(theta[:, None])[0]
