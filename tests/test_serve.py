@@ -271,3 +271,29 @@ def test_near_pole_labels_take_different_sides(url) -> None:
     close = [(a, b) for i, a in enumerate(marks) for b in marks[i + 1:] if a[0] @ b[0] > math.cos(NEAR)]
     assert close, "the shaper at A = 40 has poles within 8 degrees of each other"
     assert all(a[1] != b[1] for a, b in close)
+
+
+def test_beyond_a_dead_centre_the_page_shows_the_branch(url) -> None:
+    """Where the straight path from the file's pose stops at a dead centre (422 from
+    /api/analyze, exit 3 from analyze), /api/pose shows the file's closed-form branch there
+    (the map's), says so, and that branch is analyze's pose wherever analyze reaches."""
+    from spherikin.sweeps import Poser
+
+    mech = load_mechanism("5r")
+    poser = Poser(mech)
+    beyond, agree = None, 0
+    for a in range(-180, 181, 30):
+        for b in range(-180, 181, 30):
+            status, data = post(url, "/api/analyze", {"mechanism": "5r", "inputs": {"A1": a, "A2": b}})
+            axes = poser.pose(np.radians([a, b]))
+            if status == 200 and axes is not None:  # two algorithms, one pose
+                np.testing.assert_allclose([data["pose"][j.name] for j in mech.joints], axes, atol=1e-12)
+                agree += 1
+            elif status == 422 and axes is not None and beyond is None:
+                beyond = (a, b, data["error"])
+    assert agree > 50 and beyond is not None
+    a, b, said = beyond
+    status, p = post(url, "/api/pose", {"mechanism": "5r", "inputs": {"A1": a, "A2": b}})
+    assert status == 200 and said in p["via"]
+    np.testing.assert_allclose([p["analysis"]["pose"][j.name] for j in mech.joints], poser.pose(np.radians([a, b])),
+                               atol=1e-12)

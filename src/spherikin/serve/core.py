@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import analyze
+from ..analysis import analyze, analyze_pose
 from ..cli._app import flag_message, json_ready, parse_input_values
 from ..design_dims import family_data
 from ..design_space import DEFAULTS, SIGNS, dimensions, family_function, family_name
@@ -250,6 +250,26 @@ def analysis_json(mech: Mechanism, values: dict[str, float], tol: float = 1e-9) 
     return result, json_ready(result.as_dict())
 
 
+def branch_pose(mech: Mechanism, values: dict[str, float], exc: AssemblyError) -> tuple[Any, dict[str, Any]]:
+    """The pose of the file's closed-form assembly branch at `values` (radians), analysed,
+    where the straight path from the file's pose stops at a dead centre (`exc`); the
+    map of the input plane and the report show that branch.
+
+    Raises
+    ------
+    AssemblyError
+        `exc`, where there is no closed form or the branch does not assemble there.
+    """
+    from ..sweeps import Poser
+
+    poser = Poser(mech)
+    axes = poser.pose(np.array([values.get(n, 0.0) for n in mech.inputs])) if poser.closed else None
+    if axes is None:
+        raise exc
+    result = analyze_pose(mech, axes)
+    return result, json_ready(result.as_dict())
+
+
 def _polyline(chunks: list[np.ndarray]) -> list[list[float | None]]:
     xyz: list[list[float | None]] = [[], [], []]
     for c in chunks:
@@ -332,7 +352,13 @@ def pose(mech: Mechanism, inputs: Any, absolute: Any = None, view: Any = None) -
     InputError, AssemblyError
     """
     values = input_values(mech, inputs, absolute)
-    result, data = analysis_json(mech, values)
+    via = ""
+    try:
+        result, data = analysis_json(mech, values)
+    except AssemblyError as exc:
+        result, data = branch_pose(mech, values, exc)
+        via = (f"the closed form of the file's assembly branch (the map's and the report's); "
+               f"spherikin analyze says: {message(exc)}")
     if view is None:
         v = build_scene(mech, analysed=False).view
     else:
@@ -362,6 +388,7 @@ def pose(mech: Mechanism, inputs: Any, absolute: Any = None, view: Any = None) -
         "ratio": data.get("ratio"),
         "ratios": {sub["input"]: sub.get("ratio") for sub in data.get("submechanisms", [])},
         "note": sing.get("note") or "",
+        "via": via,
         "poles": poles,
     }
 

@@ -250,7 +250,7 @@ _SCRIPT = r"""
     $("ratio").textContent = subs.length && (p.ratio === null || p.ratio === undefined) ?
       "ratios of the sub-mechanisms: " + subs.map(function (n) { return n + " " + num(p.ratios[n]); }).join(", ") :
       "ratio " + num(p.ratio);
-    $("note").textContent = p.note ? "note: " + p.note : "";
+    $("note").textContent = (p.via ? "pose: " + p.via + ". " : "") + (p.note ? "note: " + p.note : "");
     var body = $("poles").tBodies[0];
     body.textContent = "";
     p.poles.forEach(function (q) {
