@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ..backends import pose_velocities
 from ..kinematics.velocity import is_square, output_velocities, type_ii_measure
@@ -48,6 +47,8 @@ def _normal_root(g: Callable[[FloatArray], float], p: FloatArray, n: FloatArray,
             except Unassembled:
                 continue
             if np.isfinite(g1) and np.sign(g1) != np.sign(g0):
+                from scipy.optimize import brentq  # (here: scipy.optimize takes long to import)
+
                 try:
                     s = brentq(lambda s: finite(g(p + s * n)), 0.0, s1, xtol=LOCATE_XTOL, maxiter=200)
                 except (ValueError, RuntimeError, Unassembled):

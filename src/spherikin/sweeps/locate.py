@@ -17,7 +17,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from ..backends import analyze_poses, measure_names
 from ..kinematics.singularity import TYPE_NAMES
@@ -77,6 +76,8 @@ def brent(fun: Callable[[float], float], a: float, b: float, fa: float, fb: floa
         return b
     if not (np.isfinite(fa) and np.isfinite(fb)) or np.sign(fa) == np.sign(fb):
         return None
+    from scipy.optimize import brentq  # (here: scipy.optimize takes long to import)
+
     try:
         return float(brentq(fun, a, b, xtol=LOCATE_XTOL, rtol=4 * np.finfo(float).eps, maxiter=200))
     except (ValueError, RuntimeError, Unassembled):
