@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..tolerances import TOL
-from . import closed_form, compiled, single, single_kernels, single_solve
+from . import angles, closed_form, compiled, crossing, single, single_kernels, single_solve
 from .jit import HAVE_NUMBA, SERIAL_BELOW
 
 #: What :func:`warm` can fill: the closed-form poses and the analysis.
@@ -29,9 +29,11 @@ PARTS = ("poses", "analysis")
 #: (measured on two cores; a kernel's helpers are part of it).
 COMPILE_SECONDS = {
     closed_form._closed_form_block: 8.0,
-    closed_form._closed_form_kernel: 5.0,
+    closed_form._closed_form_kernel: 8.0,  # with the lanes of _closed_form_lanes
     compiled._analyze_block: 20.0,
-    compiled._analysis_kernel: 35.0,
+    compiled._analysis_kernel: 40.0,  # parallel; about 80 s where numba compiles on one thread
+    angles.angle_kernel: 7.0,
+    crossing.crossing_kernel: 3.0,
     single_kernels._angle_kernel: 3.0,
     single_kernels._pole_kernel: 25.0,
     single_solve._solve_kernel: 8.0,
