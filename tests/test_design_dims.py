@@ -267,3 +267,21 @@ def test_a_change_point_has_no_full_turn() -> None:
     assert str(ds["grashof_class"].values[1]) == "change point"
     assert not ds["full_turn"].values[1, 0]
     assert ds["full_turn"].values[0, 0] == crank_turns((GROUND, 35.0, 55.0, 45.0))
+
+
+def test_one_located_type_ii_pose_is_no_full_turn(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a single type II pose in a turn leaves an open interval of 360 degrees: widest_free_ii
+    # is 360, yet the input does not turn through it (as at a change point located as one
+    # type III pose); the sweep is the real one with that pose added to what it located
+    spec, _ = dd.family_spec("four-bar", ["crank=20:20:1"], None, inputs=SWEEP)
+    real = dd.swept_range
+
+    def with_one_more(mech, axis, tol):  # type: ignore[no-untyped-def]
+        r, axes = real(mech, axis, tol)
+        return {**r, "singular_ii_count": r["singular_ii_count"] + 1}, axes
+
+    before = dd.evaluate(spec, (20.0,))
+    assert before["full_turn_A"] and before["widest_free_ii_A"] == 360.0
+    monkeypatch.setattr(dd, "swept_range", with_one_more)
+    after = dd.evaluate(spec, (20.0,))
+    assert after["widest_free_ii_A"] == 360.0 and not after["full_turn_A"]
