@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -303,3 +304,38 @@ def test_checkpoints_keep_the_blocks_done(tmp_path, monkeypatch):
     for name in whole.data_vars:
         if whole[name].dims and whole[name].dims[0] == "tilt":
             np.testing.assert_array_equal(whole[name].values, resumed[name].values, err_msg=name)
+
+
+def test_the_figure_is_a_palette_png_that_keeps_its_colours(tmp_path):
+    """The workspace PNG has a palette; every pixel that Agg draws in one of the scale's or
+    the marks' colours keeps it exactly, and the rest stay close; the tutorial's figure of
+    eight modes is under 300 kB."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
+    from spherikin.plot import workspace_view as wv
+    from spherikin.plot._mpl import DPI
+
+    spec = workspace_spec(WRIST, tilt=(0, 60, 6), azimuth=(-180, 180, 12), torsion=10)
+    ds = run_workspace(WRIST, spec, tmp_path / "w.nc")
+    assert main(["plot", str(tmp_path / "w.nc"), "--out", str(tmp_path / "w.png")]) == 0
+    png = Image.open(tmp_path / "w.png")
+    assert png.mode == "P"
+    fig = wv.workspace_figure(ds)
+    FigureCanvasAgg(fig)  # the plain RGBA rendering, independently
+    raw = io.BytesIO()
+    fig.savefig(raw, format="png", dpi=DPI, facecolor="white")
+    plain = np.asarray(Image.open(raw).convert("RGB"), dtype=int)
+    got = np.asarray(png.convert("RGB"), dtype=int)
+    assert plain.shape == got.shape
+    fixed = np.array(wv._fixed_colors())
+    exact = np.zeros(plain.shape[:2], dtype=bool)
+    for c in fixed:
+        exact |= np.all(plain == c, axis=-1)
+    assert exact.mean() > 0.5  # most of the picture is drawn in those colours
+    np.testing.assert_array_equal(got[exact], plain[exact])
+    assert np.abs(got - plain).max(axis=-1).mean() < 2.0
+    tutorial = Path(__file__).resolve().parents[1] / "docs" / "figures" / "tutorial" / "my-wrist-ws.png"
+    assert tutorial.stat().st_size < 300_000 and Image.open(tutorial).mode == "P"

@@ -71,13 +71,20 @@ class PaletteCanvas(FigureCanvasAgg):
         raw.seek(0)
         with Image.open(raw) as img:
             rgb = img.convert("RGB")
-        # the palette: the dexterity scale's colours exactly, the rest median-cut from the image
-        scale = [tuple(round(255 * c) for c in _cmap()(k / (CMAP_LEVELS - 1))[:3]) for k in range(CMAP_LEVELS)]
-        adaptive = rgb.quantize(PALETTE - len(scale), method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-        rest = adaptive.getpalette()[: 3 * (PALETTE - len(scale))]  # type: ignore[index]
-        palette = Image.new("P", (1, 1))
-        palette.putpalette([v for c in scale for v in c] + list(rest))
-        quantized = rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+        # the palette: the dexterity scale's and the marks' colours exactly, the rest
+        # median-cut from the image (antialiased edges and blends)
+        fixed = _fixed_colors()
+        adaptive = rgb.quantize(PALETTE - len(fixed), method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        rest = adaptive.getpalette()[: 3 * (PALETTE - len(fixed))]  # type: ignore[index]
+        colors = np.array([*fixed, *np.reshape(rest, (-1, 3))], dtype=np.int64)
+        pixels = np.asarray(rgb, dtype=np.int64)
+        keys = (pixels[..., 0] << 16) | (pixels[..., 1] << 8) | pixels[..., 2]
+        unique, where = np.unique(keys, return_inverse=True)
+        seen = np.stack([unique >> 16, (unique >> 8) & 255, unique & 255], axis=-1)
+        nearest = np.concatenate([np.argmin(((part[:, None, :] - colors[None, :, :]) ** 2).sum(axis=-1), axis=1)
+                                  for part in np.array_split(seen, max(1, len(seen) // 2048))])  # exact ones kept
+        quantized = Image.fromarray(nearest[where].reshape(keys.shape).astype(np.uint8), mode="P")
+        quantized.putpalette([int(v) for v in colors.ravel()])
         info = None
         if metadata:
             from PIL.PngImagePlugin import PngInfo
@@ -87,6 +94,22 @@ class PaletteCanvas(FigureCanvasAgg):
                 if v is not None:
                     info.add_text(k, str(v))
         quantized.save(filename_or_obj, format="png", optimize=True, pnginfo=info)
+
+
+def _fixed_colors() -> list[tuple[int, ...]]:
+    """The colours the palette keeps exactly: the dexterity scale's, the marks', white and
+    black, the greys of the figure."""
+    from matplotlib.colors import to_rgb
+
+    names = ["white", "black", UNREACHED, POINT_COLOR, *CURVE_COLORS.values(), *TYPE_COLORS.values(),
+             "#333333", "#555555", "#b0b0b0", "#b8c4d0", "#cccccc", "#f4f4f4"]
+    scale = [_cmap()(k / (CMAP_LEVELS - 1))[:3] for k in range(CMAP_LEVELS)]
+    out: list[tuple[int, ...]] = []
+    for c in [*scale, *(to_rgb(n) for n in names)]:
+        rgb = tuple(round(255 * v) for v in c)
+        if rgb not in out:
+            out.append(rgb)
+    return out
 
 
 def is_workspace(ds: Any) -> bool:
@@ -151,7 +174,9 @@ class _View:
         if gci is not None:
             parts.append(f"GCI {gci:.3f}")
         if free is not None:
-            parts.append(f"free {'tilt' if self.polar else 'radius'} {free:.1f}°")
+            bound = f"{self.free_name}_lower_bound"
+            at_edge = bound in self.ds and bool(int(self.ds[bound].values[mode]))
+            parts.append(f"free {'tilt' if self.polar else 'radius'} {'≥ ' if at_edge else ''}{free:.1f}°")
         return ", ".join(parts)
 
 
