@@ -304,6 +304,49 @@ def bench_cli_map(repeats: int = 2) -> dict[str, Any]:
     return out
 
 
+def bench_scaling(sizes: tuple[int, ...] = (10**4, 10**5, 10**6, 10**7, 10**8)) -> list[dict[str, Any]]:
+    """Time and peak memory as the work grows: ``spherikin sweep four-bar`` of n samples
+    and ``spherikin map 5r`` of about n samples (sqrt(n) x sqrt(n), with its curves), a
+    fresh process each, the file deleted after each run (a 10^8 sweep writes 15 GB)."""
+    import math
+    import tempfile
+
+    rows: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="spherikin-bench-", dir=HERE.parent) as tmp:
+        out = Path(tmp) / "s.nc"
+        for n in sizes:
+            step = 360.0 / (n - 1)
+            side = round(math.sqrt(n))
+            mstep = 120.0 / (side - 1)
+            for kind, args in (
+                ("sweep", ["sweep", "four-bar", "--input", f"A=0:360:{step!r}"]),
+                ("map", ["map", "5r", "--input", f"A1=-60:60:{mstep!r}", "--input", f"A2=-60:60:{mstep!r}"]),
+            ):
+                run = run_command([*args, "--out", str(out), "--no-progress"])
+                import netCDF4
+
+                with netCDF4.Dataset(out) as nc:
+                    samples = int(np.prod([len(nc.dimensions[d]) for d in nc.variables["type"].dimensions]))
+                size = out.stat().st_size
+                out.unlink()
+                rows.append({"kind": kind, "samples": samples, "file_bytes": size, **run})
+    return rows
+
+
+def scaling_lines(rows: list[dict[str, Any]]) -> list[str]:
+    lines = ["## Time linear, memory flat", "",
+             "A fresh process per command (`--no-progress`, checkpoints every 10 s as by default); the file is",
+             "deleted after each. Peak memory is the command's own resident set.", "",
+             "| command | samples | wall time | CPU time | samples per second (wall) | peak memory | file | target |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        cmd = "`spherikin sweep four-bar`" if r["kind"] == "sweep" else "`spherikin map 5r` (with curves)"
+        lines.append(f"| {cmd} | {r['samples']:,} | {r['wall']:.1f} s | {r['cpu']:.1f} s | "
+                     f"{r['samples'] / r['wall']:,.0f} | {r['rss_kb'] / 1024:,.0f} MB | {r['file_bytes'] / 1e9:.2f} GB | "
+                     f"{'< 1 GB: ' + verdict(r['rss_kb'] / 1024, 1024, higher=False) if r['samples'] >= 10**8 - 10**6 else ''} |")
+    return lines + [""]
+
+
 def cli_path_lines(sweep: dict[str, Any], grid: dict[str, Any]) -> list[str]:
     """The tables of :func:`bench_cli_sweep` and :func:`bench_cli_map`."""
     small, large = sweep["runs"]
@@ -493,7 +536,12 @@ def main() -> None:
     parser.add_argument("--designs", action="store_true",
                         help="only the designs per second of a 100 x 100 four-bar design grid, 360 crank steps (printed)")
     parser.add_argument("--workers", type=int, default=2, help="with --designs: LocalCluster workers (0: in-process)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="only time and peak memory of sweeps and maps from 10^4 to 10^8 samples (printed)")
     args = parser.parse_args()
+    if args.scaling:
+        print("\n".join(scaling_lines(bench_scaling((10**4, 10**5) if args.quick else (10**4, 10**5, 10**6, 10**7, 10**8)))))
+        return
     if args.designs:
         print("\n".join(design_lines(bench_designs(20 if args.quick else 100, workers=args.workers))))
         return
