@@ -52,9 +52,17 @@ def stage_bars(enabled: bool, stages: Mapping[str, tuple[str, str]] = STAGES) ->
 
 
 def interrupted(out: Path) -> None:
-    """Say where the partial results are; the caller re-raises (exit status 130)."""
-    err_console.print(f"the results computed so far are in {escape(str(out))}; "
-                      "run the same command with --resume to complete it", highlight=False)
+    """Say where the partial results are (where there is a file); the caller re-raises
+    (exit status 130). A second Ctrl-C from now on ends the process at once (as
+    `spherikin sweep` and `map` do)."""
+    from ..interrupts import exit_on_next_interrupt
+
+    exit_on_next_interrupt(130)
+    if out.is_file():
+        err_console.print(f"the results computed so far are in {escape(str(out))}; "
+                          "run the same command with --resume to complete it", highlight=False)
+    else:
+        err_console.print(f"interrupted before anything was written to {escape(str(out))}", highlight=False)
 
 
 __all__ = ["STAGES", "interrupted", "stage_bars"]
