@@ -20,8 +20,13 @@ pose located), and recorded per design:
 - ``widest_free_ii``, ``widest_free`` (per input, degrees): the widest type-II-free and
   singularity-free intervals of the swept range;
 - ``full_turn`` (per input): the swept range is a full turn and the input turns through
-  it with no type II (or III) pose and no dead centre (``widest_free_ii`` = 360); never
-  for a four-bar at a Grashof change point, whose folded pose is singular;
+  it with no type II (or III) pose located and no dead centre (``widest_free_ii`` = 360);
+  never for a four-bar at a Grashof change point (by its class, s + l = p + q): at the
+  input angle 0 or 180 from the link before it the four axes lie on one great circle, a
+  type III pose that a full turn passes though a sampled sweep may not see it;
+- with ``certify`` (a box width, degrees), ``certified_widest_free_ii`` and
+  ``certified_full_turn`` (per input): the widest interval proved free of type II
+  (:func:`spherikin.designs.certified_widest`);
 - ``grashof_class``: a four-bar's spherical Grashof class
   (:func:`spherikin.kinematics.grashof.four_bar_grashof`), "" for other mechanisms;
 - ``transmission_<joint>_min``, ``_mean``, ``_max``: the transmission angle at each joint

@@ -15,6 +15,10 @@ sweep's end where nothing bounds it), ``free_range_X``, the types that bound it
 (``lower_type_X``, ``upper_type_X``: "I", "II", "III" or "end"), ``full_turn_X`` (a full
 turn with no singularity and no dead centre) and ``singular_count_X``.
 
+With ``DesignSpec.certify`` (a box width, degrees) each input's range is also certified
+(:func:`certified_widest`, :mod:`spherikin.certify`): ``certified_widest_free_ii`` and
+``certified_full_turn``, a proof where the other variables are samples.
+
 The grid is cut into chunks of designs; each chunk is one task of a dask.distributed
 cluster (``scheduler``: an address, a :class:`distributed.Client`, ``None`` for a
 :class:`distributed.LocalCluster` on this machine, or ``"inline"`` to run in this
