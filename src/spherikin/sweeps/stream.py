@@ -2,7 +2,7 @@
 
 :class:`GridFile` creates the file of a :class:`~spherikin.sweeps.dataset.Layout` with
 every variable chunked along the swept inputs, writes the rows of one chunk at a time
-(data first, then ``computed``, then a flush), reads them back a chunk at a time, and
+(data first, then ``computed``), reads them back a chunk at a time (to resume), and
 adds the located poses and traced curves at the end. It works on ``OUT.part-PID``
 beside the file ``OUT`` and renames it over ``OUT`` when the run ends, completed or
 interrupted, so that ``OUT`` is always a whole file. At checkpoints (:meth:`checkpoint`)
@@ -218,7 +218,8 @@ class GridFile:
 
     def write(self, rows: slice, values: dict[str, NDArray[Any]]) -> None:
         """Write the rows of one chunk: every layout variable in `values`, then
-        ``computed`` true, then flush to disk.
+        ``computed`` true (flushed to disk at the next :meth:`checkpoint` or
+        :meth:`close`; a process killed meanwhile leaves ``OUT``'s last checkpoint).
 
         Booleans are written as their bytes (int8 0 and 1), without a copy.
         """
@@ -236,7 +237,6 @@ class GridFile:
                     arr = arr.view(np.int8)  # stored as int8 (0, 1): the same bytes
                 self.nc.variables[name][rows] = arr
             self.nc.variables["computed"][rows] = self._ones
-            self.nc.sync()
         self.written.append((rows.start, rows.stop))
 
     def checkpoint(self, attrs: dict[str, Any] | None = None) -> None:
