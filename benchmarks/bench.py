@@ -489,7 +489,8 @@ def bench_designs(side: int = 100, step: float = 1.0, workers: int = 2) -> dict[
     n = side * side
     if workers:
         with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None) as lc, Client(lc) as c:
-            dd.run_family_design(spec, mech, None, scheduler=c, chunk=16)  # warm the workers (numba's cache)
+            warm, _ = dd.family_spec("four-bar", ["crank=10:20:10"], ["rocker=45"], {"A": (-180.0, 180.0, step)})
+            dd.run_family_design(warm, mech, None, scheduler=c, chunk=1)  # load the kernels in the workers
             t0 = time.perf_counter()
             ds = dd.run_family_design(spec, mech, None, scheduler=c, chunk=max(1, n // (workers * 32)))
             wall = time.perf_counter() - t0
