@@ -339,3 +339,25 @@ def test_the_figure_is_a_palette_png_that_keeps_its_colours(tmp_path):
     assert np.abs(got - plain).max(axis=-1).mean() < 2.0
     tutorial = Path(__file__).resolve().parents[1] / "docs" / "figures" / "tutorial" / "my-wrist-ws.png"
     assert tutorial.stat().st_size < 300_000 and Image.open(tutorial).mode == "P"
+
+
+def test_a_self_motion_output_does_not_stop_a_numeric_grid():
+    """At the Agile Eye's self-motion output (tilt arccos(-1/5), azimuth 0: leg 3's tip axis on
+    its base axis) the numeric leg keeps a circle of poses; the grid keeps one of them, of
+    type III by the rank truth (the closed form divides by the vanishing sine of the arc
+    between the axes there and calls it out of reach; the self-motion points of the curves
+    report it, type III), and the other outputs agree with the closed form."""
+    t = math.degrees(math.acos(-1 / 5))
+    kw = {"tilt": (t - 1, t + 1, 1), "azimuth": (-4, 4, 2)}
+    numeric = run_workspace(EYE, workspace_spec(EYE, method="numeric", **kw), curves=False)
+    closed = run_workspace(EYE, workspace_spec(EYE, **kw), curves=False)
+    assert numeric.sizes["mode"] == 8
+    types_n, types_c = numeric["type"].values, closed["type"].values
+    assert set(types_n[1, 2][types_n[1, 2] >= 0]) == {3}
+    rotation = Rotation.from_euler("ZYZ", [0.0, math.radians(float(numeric["tilt"].values[1])), 0.0]).as_matrix()
+    q = output_frame(EYE).basis
+    a, c = EYE.axes[EYE.joint_index["A3"]], q @ rotation @ q.T @ EYE.axes[EYE.joint_index["C3"]]
+    assert np.linalg.norm(c + a) < 1e-9 or np.linalg.norm(c - a) < 1e-9  # the self-motion, independently
+    off = np.ones(types_c.shape[:2], dtype=bool)
+    off[1, 2] = False
+    assert (types_n[off] == 0).all() and (types_c[off] == 0).all()

@@ -150,7 +150,7 @@ def numeric_counts(mech: Mechanism, plan: LegPlan, frame: OutputFrame, radial: A
         if not solved_numerically(leg, method):
             counts.append(0)
             continue
-        sols = solve_batch(mech, plan, leg, rotation, point)
+        sols = solve_batch(mech, plan, leg, rotation, point, strict=False)
         counts.append(max(1, max(len(s) for s in sols)))
         own = [i for i, ax in enumerate(sols[0], start=1)
                if np.nanmax(np.abs(ax[list(leg.joints)] - mech.axes[list(leg.joints)])) < 1e-7]
@@ -284,7 +284,7 @@ class Evaluator:
                 shape = base.shape[:-2]
                 flat_r = None if rotation is None else np.broadcast_to(rotation, (*shape, 3, 3)).reshape(-1, 3, 3)
                 flat_p = None if point is None else np.broadcast_to(point, (*shape, 3)).reshape(-1, 3)
-                found = solve_batch(self.solver, self.plan, leg, flat_r, flat_p)
+                found = solve_batch(self.solver, self.plan, leg, flat_r, flat_p, strict=False)
                 table = np.empty(len(found), dtype=object)
                 for i, f in enumerate(found):
                     table[i] = f

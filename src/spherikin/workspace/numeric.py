@@ -192,13 +192,17 @@ def _levenberg_marquardt(problem: _Problem, q: FloatArray) -> tuple[FloatArray, 
 
 
 def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None, point: FloatArray | None,
-                seed: int = 0) -> list[list[FloatArray]]:
+                seed: int = 0, strict: bool = True) -> list[list[FloatArray]]:
     """Every pose of a numeric leg at each of B outputs (module docstring).
 
     Parameters
     ----------
     rotation : ndarray, shape (B, 3, 3), or None
     point : ndarray, shape (B, 3), or None
+    strict : bool
+        Raise where the output does not fix the leg; otherwise (the grid) keep the poses
+        found where the leg is fixed, or where it is fixed at none of them (a self-motion of
+        the leg: a singular output, as the rank truth says) the first one found.
 
     Returns
     -------
@@ -254,9 +258,12 @@ def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray |
                 active[b] = False
     out = []
     for o in range(n_out):
-        if found[o] and min(free[o]) > 0:
+        if strict and found[o] and min(free[o]) > 0:
             raise InputError(f"{leg.describe(mech)} is not fixed by the output: it keeps {min(free[o])} degree(s) "
                              "of freedom")
+        if not strict and found[o]:  # a continuum's samples are no solutions of their own: one stands for it
+            fixed = [item for item, f in zip(found[o], free[o]) if f == 0]
+            found[o] = fixed if fixed else found[o][:1]
         found[o].sort(key=lambda item: tuple(np.round(item[1], 9)))
         out.append([ax for ax, _ in found[o]])
     return out
