@@ -223,3 +223,30 @@ def test_exports_and_an_uploaded_file(browser, url, tmp_path) -> None:
     assert _state(page)["text"] == mine.read_text()  # the last good file stays
     assert all("status of 400" in e for e in page.errors), page.errors
     page.context.close()
+
+
+def test_every_built_in_and_family_opens(browser, url, capsys) -> None:
+    from spherikin.spec import builtin_names
+
+    page = _open(browser, url)
+    for name in builtin_names():
+        page.select_option("#picker", f"builtin:{name}")
+        page.wait_for_function(f"window.spherikinServe.state().info.text.includes({json.dumps('name:')})"
+                               f" && document.getElementById('title').textContent !== ''")
+        page.wait_for_function("(() => { const s = window.spherikinServe.state();"
+                               " return s.pose && s.pose.analysis.name === s.info.name; })()")
+        _idle(page)
+        shown = _state(page)["pose"]["analysis"]
+        expected = _analyze_json(capsys, name, dict.fromkeys(_state(page)["info"]["inputs"], 0.0))  # --input A=0
+        assert shown == expected, name
+        kind = expected["singularity"]["type"]
+        assert page.inner_text("#badge") == ("no singularity" if kind == "none" else f"type {kind}")
+        assert len(_table(page)) == len(expected["poles"])
+    families = page.evaluate("() => Array.from(document.querySelectorAll('#picker option'))"
+                             ".map(o => o.value).filter(v => v.startsWith('family:'))")
+    assert len(families) >= 4
+    for family in (f.removeprefix("family:") for f in families):
+        _pick_family(page, family)
+        assert page.inner_text("#message") == "", family
+    assert page.errors == []
+    page.context.close()

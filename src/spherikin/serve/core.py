@@ -148,8 +148,10 @@ def mechanism(value: Any) -> Mechanism:
     return _from_text(value)
 
 
+@functools.lru_cache(maxsize=1)
 def families() -> dict[str, list[dict[str, Any]]]:
-    """The families whose every dimension has a default: their fields, in order.
+    """The families whose every dimension has a default and whose defaults close: their
+    fields, in order.
 
     Each field: ``name``, ``value`` (degrees, or a sign), ``sign`` (a +1/-1 choice).
     """
@@ -172,6 +174,10 @@ def families() -> dict[str, list[dict[str, Any]]]:
             fields.append({"name": n, "value": round(float(value), 9), "sign": False})
         else:
             fields += [{"name": s, "value": int(params[s].default), "sign": True} for s in SIGNS if s in params]
+            try:
+                family_data(fam, {f["name"]: f["value"] for f in fields})
+            except SpherikinError:
+                continue  # its defaults do not close: a file of one's own is the way in
             out[fam] = fields
     return out
 
