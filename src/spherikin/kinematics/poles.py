@@ -84,19 +84,32 @@ def kennedy_plan(n_nodes: int, joint_pairs: Sequence[tuple[int, int] | None]) ->
         if pair is not None and pair[0] != pair[1]:
             primary.setdefault(_key(*pair), j)
     known = set(primary)
+    # the nodes whose pole with each node is known: a pair's candidates are the common ones
+    # (ascending, as a scan of every node would give them), found by a set intersection
+    near: list[set[int]] = [set() for _ in range(n_nodes)]
+    for a, b in known:
+        near[a].add(b)
+        near[b].add(a)
+
+    def candidates(a: int, b: int) -> tuple[int, ...]:
+        return tuple(sorted(near[a] & near[b]))
+
     steps: list[KennedyStep] = []
     while True:
         new: list[KennedyStep] = []
         for a, b in combinations(range(n_nodes), 2):
             if (a, b) in known:
                 continue
-            cands = tuple(c for c in range(n_nodes) if c not in (a, b) and _key(a, c) in known and _key(c, b) in known)
+            cands = candidates(a, b)
             if len(cands) >= 2:
                 new.append(KennedyStep((a, b), cands))
         if not new:
             break
         steps.extend(new)
         known.update(s.pair for s in new)
+        for s in new:
+            near[s.pair[0]].add(s.pair[1])
+            near[s.pair[1]].add(s.pair[0])
     unknown = tuple(p for p in combinations(range(n_nodes), 2) if p not in known)
     # Retries: a pole planned in an early round may meet, at some pose, two coincident
     # circles; third links whose poles became known in later rounds can still give it.
@@ -105,7 +118,7 @@ def kennedy_plan(n_nodes: int, joint_pairs: Sequence[tuple[int, int] | None]) ->
     retries = []
     for step in steps:
         a, b = step.pair
-        cands = tuple(c for c in range(n_nodes) if c not in (a, b) and _key(a, c) in known and _key(c, b) in known)
+        cands = candidates(a, b)
         if len(cands) > len(step.candidates):
             retries.append(KennedyStep(step.pair, cands, retry=True))
     return KennedyPlan(n_nodes, primary, tuple(steps) + tuple(retries), unknown)
