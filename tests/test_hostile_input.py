@@ -511,3 +511,48 @@ def test_messages_speak_of_fields_not_of_classes(tmp_path: Path, capsys: pytest.
         status, out, err, _, _ = run_file("analyze", json.dumps(data), tmp_path, capsys, suffix=".json")
         message = one_error(status, out, err, re.escape(field))
         assert not re.search(r"instance of|Spec\b|[A-Z][a-z]+Spec", message), message
+
+
+def _kennedy_plan_by_scanning(n_nodes: int, pairs: list[tuple[int, int]]) -> list[tuple[tuple[int, int], tuple[int, ...]]]:
+    """The repeated Kennedy construction's rounds by the plain scan of every third node
+    (the definition): a pair is planned once two third nodes have known poles with both."""
+    from itertools import combinations
+
+    known = {(min(p), max(p)) for p in pairs if p[0] != p[1]}
+    steps = []
+    while True:
+        new = []
+        for a, b in combinations(range(n_nodes), 2):
+            if (a, b) in known:
+                continue
+            cands = tuple(c for c in range(n_nodes)
+                          if c not in (a, b) and (min(a, c), max(a, c)) in known and (min(b, c), max(b, c)) in known)
+            if len(cands) >= 2:
+                new.append(((a, b), cands))
+        if not new:
+            return steps
+        steps += new
+        known.update(p for p, _ in new)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_kennedy_plan_of_a_large_linkage_is_the_scans(seed: int) -> None:
+    """The plan found by set intersections (fast on 200 links) equals the plain scan, on
+    ladders of four-bar loops and on random graphs."""
+    from spherikin.kinematics.poles import kennedy_plan
+
+    rng = np.random.default_rng(seed)
+    if seed < 3:  # a ladder: a four-bar, then a dyad on the last two links, again and again
+        pairs = [(0, 1), (1, 2), (2, 3), (3, 0)]
+        a, b = 2, 3
+        for k in range(4, 4 + 2 * (10 + 10 * seed), 2):
+            pairs += [(a, k), (k, k + 1), (k + 1, b)]
+            a, b = k, k + 1
+        n = max(max(p) for p in pairs) + 1
+    else:
+        n = 25
+        pairs = [(int(x), int(y)) for x, y in rng.integers(0, n, size=(40, 2)) if x != y]
+    plan = kennedy_plan(n, pairs)
+    first = [(s.pair, s.candidates) for s in plan.steps if not s.retry]
+    assert first == _kennedy_plan_by_scanning(n, pairs)
+    assert len(first) > 0
