@@ -195,8 +195,7 @@ def test_dead_centres_located_and_typed(tmp_path: Path, capsys: pytest.CaptureFi
         assert abs(sol.dead_centre.values["A"] - offset) <= 1e-12
         assert "beyond the dead centre" in sol.reason
         # at the dead centre (to rounding of the closed form): reached there, analysed as type II
-        for target in (offset, offset + math.copysign(0.5 * BRANCH_TOL, offset),
-                       offset - math.copysign(0.5 * BRANCH_TOL, offset)):
+        for target in (offset, offset + math.copysign(1e-16, offset)):
             at = solve_pose(mech, {"A": target})
             assert at.success and "at a dead centre" in at.method, at.reason
             assert at.residual <= 1e-14

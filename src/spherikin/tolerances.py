@@ -33,6 +33,10 @@ LOCATE_XTOL = 1e-14
 #: about 1e-15 rad by the bordered system of :mod:`spherikin.position.branch`) are at it:
 #: the pose there is the branch point's, and only inputs farther on are beyond it.
 BRANCH_TOL = 1e-12
+#: Inputs within this (radians, relative to max(1, |input|): the rounding of an input) of a
+#: located dead centre (a fold, where the pose moves like the square root of the distance,
+#: so no wider window would keep it to 1e-8 rad) are at it.
+FOLD_TOL = 1e-15
 #: A dyad's discriminant whose local minimum is at or below this touches zero there (a
 #: double root: a change point, where two assembly modes meet without a dead centre);
 #: the atol of :func:`spherikin.geometry.circle_intersection`.

@@ -40,8 +40,8 @@ Algorithms
   the target, with a tangent predictor and a Newton corrector; it stops at an input dead
   centre (located by Brent's method to about 1e-15 rad) and at a branch point (where the
   branch beyond is not determined; solved by the bordered system of :mod:`.branch`, to
-  about 1e-15 rad), and never continues onto the other branch. A target at one (within
-  1e-12 rad) is reached there, with its pose.
+  about 1e-15 rad), and never continues onto the other branch. A target at a branch point
+  (within 1e-12 rad) or a dead centre (to rounding) is reached there, with its pose.
 * :func:`solve_inputs_batch`: the same for arrays of targets, vectorised; for a single
   dyad reachability is decided exactly and the pose is the closed form.
 * :func:`trace_path`: follows a sequence of inputs, each step continued from the last

@@ -17,9 +17,10 @@ because the branch beyond it is not determined; it is bracketed by guarded bisec
 quadratic interpolation (to about 1e-9 rad: the curve's points next to it are only
 determined to about eps / distance), then solved from its structure, the bordered system
 of :mod:`.branch` (to about 1e-15 rad), which also gives its pose to full precision. A
-target within :data:`~spherikin.tolerances.BRANCH_TOL` of a located dead centre or
-branch point is *at* it: reached, with the pose located there (``method`` says so and
-``dead_centre`` names it); only targets farther on are beyond it. Elsewhere, where the
+target within :data:`~spherikin.tolerances.BRANCH_TOL` of a located branch point, or
+within rounding (:data:`~spherikin.tolerances.FOLD_TOL`) of a located dead centre, is
+*at* it: reached, with the pose located there (``method`` says so and ``dead_centre``
+names it); only targets farther on are beyond it. Elsewhere, where the
 closed form applies (:func:`~spherikin.position.dyad_plan`), the pose reached is taken
 from it, on the branch the continuation found (at a dead centre or branch point its
 square root of a vanishing discriminant would move the pose by about 1e-8 rad).
@@ -36,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model import Mechanism
-from ..tolerances import BRANCH_TOL
+from ..tolerances import BRANCH_TOL, FOLD_TOL
 from .branch import solve_branch_point
 from .chain import Chain, as_dict, closure_of_axes
 from .closed_form import closed_form_all, dyad_plan
@@ -231,7 +232,9 @@ def _continue(seg: _Segment, x0: FloatArray, arrival: FloatArray | None = None) 
             # lam(s) turned back between x and x_new: locate the fold by Brent's method
             s_fold = _brent(partial(_tangent_lam, seg, x, tau), 0.0, h)
             x_fold = _tighten(seg, seg.point_at(x, tau, s_fold)[1], tau)
-            if abs(x_fold[-1] - seg.length) <= BRANCH_TOL:  # the target is the fold: reached there
+            if abs(x_fold[-1] - seg.length) <= FOLD_TOL * max(1.0, float(np.max(np.abs(seg.values_of(x_fold))))):
+                # the target is the fold to rounding: reached there (not farther: the pose
+                # moves like the square root of the distance from a fold)
                 return _ContinuationResult(True, x_fold, tau, steps, "", x_fold.copy())
             if x_fold[-1] >= seg.length:  # the target lies before the fold
                 return _finish(seg, _arc_point_at_target(seg, x, tau, s_fold), tau, steps)

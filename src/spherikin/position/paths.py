@@ -125,9 +125,9 @@ def trace_path(
     pose reached. A step beyond a dead centre is reported unreached (with the located
     dead centre) and the path goes on from the last pose reached, so a path that comes
     back is reached again, on the same branch. A step at a branch point (within
-    :data:`~spherikin.tolerances.BRANCH_TOL`) is reached, with the branch point's pose,
-    and listed among the dead centres; the next step is continued from the pose before
-    it (no branch is determined beyond it).
+    :data:`~spherikin.tolerances.BRANCH_TOL`) or at a dead centre (to rounding) is
+    reached, with the pose located there, and listed among the dead centres; the next
+    step is continued from the pose before it.
 
     Parameters
     ----------

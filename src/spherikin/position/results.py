@@ -80,7 +80,8 @@ class PoseSolution:
         Accepted continuation steps.
     dead_centre : DeadCentre or None
         The input dead centre that stopped the path, if any; on success, the dead centre
-        or branch point the target is at (within :data:`~spherikin.tolerances.BRANCH_TOL`).
+        or branch point the target is at (within :data:`~spherikin.tolerances.FOLD_TOL` or
+        :data:`~spherikin.tolerances.BRANCH_TOL`).
     method : str
         ``"continuation"``, ``"continuation, closed form"`` (the branch found by
         continuation, the pose then taken from the closed form), ``"continuation, at a
