@@ -60,10 +60,16 @@ def listen(host: str, port: int) -> socket.socket:
 def warm(mech: str) -> None:
     """Analyse the opening mechanism once, so that the first slider move finds the
     kernels loaded."""
+    from ..errors import SpherikinError
     from . import core
 
     m = core.mechanism(mech)
-    core.pose(m, {n: 1.0 for n in m.inputs})
+    for turn in (1.0, 0.0):  # a pose at a dead centre or beyond one only warms less
+        try:
+            core.pose(m, {n: turn for n in m.inputs})
+            return
+        except SpherikinError:
+            continue
 
 
 def serve(mech: str, sock: socket.socket, ready: Any = None) -> None:
