@@ -2,7 +2,7 @@
 
 Checked: ``/api/analyze`` answers exactly the JSON of ``spherikin analyze --json`` for
 every built-in at two input values; bad requests (malformed JSON, an unknown mechanism, an
-alias bomb, a NaN input, a 10 MB body, an impossible family) get 400 or 413 with the
+alias bomb, a NaN input, a 10 MB body, an impossible family, a path) get 400 or 413 with the
 command line's message, and the server answers the next request; the drawing of
 ``/api/pose`` puts the joints on the analysed pose's axes and the poles on its poles; a
 family's file has the arcs asked for; the located poses of ``/api/sweep`` are singular
@@ -26,6 +26,7 @@ from serve_server import get, post, server
 from spherikin.spec import builtin_names, load_mechanism
 
 BUILTINS = builtin_names()
+BUILTIN_FILE = Path(__file__).resolve().parents[1] / "src" / "spherikin" / "mechanisms" / "four-bar.yaml"
 
 
 @pytest.fixture(scope="module")
@@ -99,6 +100,8 @@ def test_bad_requests_get_the_command_lines_message(url, capsys, tmp_path: Path)
         ("/api/sweep", json.dumps({"mechanism": "four-bar", "input": "A", "range": [0, 360, 0.001]}).encode(), 400,
          "more than"),
         ("/api/map", json.dumps({"mechanism": "four-bar"}).encode(), 400, "two inputs"),
+        # no path is ever opened, not even a mechanism file that exists
+        ("/api/analyze", json.dumps({"mechanism": str(BUILTIN_FILE)}).encode(), 400, "no such file or built-in"),
         ("/api/analyze", b"{" + b" " * 10_000_000 + b"}", 413, "larger than"),
     ]
     for path, raw, expected, words in cases:
