@@ -88,7 +88,8 @@ def check_certifiable(mech: Mechanism) -> DyadPlan:
     plan = dyad_plan(mech)
     if plan is None:
         raise InputError(f"certification needs a closed-form (dyad) mechanism; {label} cannot be closed one "
-                         "RRR dyad at a time")
+                         "RRR dyad at a time (a wrist whose legs are RRR dyads can be certified in output "
+                         "coordinates: --around-orientation)")
     if not is_square(mech):
         raise InputError(f"certification needs the spherical Gruebler count (a square [C; E]); {label} "
                          "does not have it")
