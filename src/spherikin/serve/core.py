@@ -307,12 +307,15 @@ def label_sides(joints: list[np.ndarray], poles: list[np.ndarray], view: np.ndar
         side = "top right"
         if near:
             away = np.zeros(2)
-            for q, _ in near:
+            for q, _ in near:  # a mark on this one (a primary pole's joint) gives no direction
                 d = np.array([np.dot(q - u, right), np.dot(q - u, up)])
-                away -= d / (float(np.dot(d, d)) + 1e-12) ** 0.5
+                if float(np.hypot(*d)) > 1e-3:
+                    away -= d / float(np.hypot(*d))
             used = {s for _, s in near}
             free = [s for s in SIDES if s not in used] or list(SIDES)
-            side = max(free, key=lambda s: float(np.dot(SIDES[s], away)) / math.hypot(*SIDES[s]))
+            # the side most away; among equals, the first (top right where nothing pulls)
+            side = max(free, key=lambda s: (round(float(np.dot(SIDES[s], away)) / math.hypot(*SIDES[s]), 6),
+                                            -list(SIDES).index(s)))
         taken.append((u, side))
         out.append(side)
     return out
