@@ -152,10 +152,10 @@ def run_chunks(
     ------
     InputError
         (argument ``"out"``) where another run is writing `out`
-        (:class:`~spherikin.sweeps.stream.OutLock`) or it cannot be written.
+        (:class:`~spherikin.sweeps.lock.OutLock`) or it cannot be written.
     """
     if out is not None:
-        from .stream import OutLock
+        from .lock import OutLock
 
         with OutLock(out):
             return _run_chunks(ds, out, todo, compute, store, total, progress, checkpoint_seconds, finish, size)

@@ -11,7 +11,7 @@ outright (SIGKILL, a power cut) leaves the last checkpoint. Interrupts are held 
 while the file is written (:func:`spherikin.interrupts.deferred_interrupts`). To
 resume, the file ``OUT`` is copied byte for byte to the part file and continued there.
 
-:class:`OutLock` keeps two runs from writing the same ``OUT``.
+:class:`~spherikin.sweeps.lock.OutLock` keeps two runs from writing the same ``OUT``.
 
 The format is NetCDF-4 (HDF5), read by xarray as the Dataset of :mod:`spherikin.sweeps`:
 booleans are stored as int8 with the attribute ``dtype = "bool"`` (as xarray writes
@@ -20,7 +20,6 @@ them), floats with a NaN fill, strings as variable-length strings.
 
 from __future__ import annotations
 
-import errno
 import glob
 import json
 import os
@@ -28,7 +27,7 @@ import shutil
 import time
 from collections.abc import Iterator, Sequence
 from types import TracebackType
-from typing import Any, Self
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +35,7 @@ from numpy.typing import NDArray
 from ..errors import InputError
 from ..interrupts import deferred_interrupts
 from .dataset import Layout, WriteError, write_error
+from .lock import OutLock
 
 FloatArray = NDArray[np.float64]
 
@@ -438,68 +438,6 @@ def _remove_stale_parts(path: str) -> None:
                 pass
         except PermissionError:
             pass
-
-
-class OutLock:
-    """An exclusive lock on ``OUT`` (the file ``OUT.lock`` beside it, locked with
-    ``flock``), held while a run writes ``OUT``: a second run on the same file is
-    refused at once. The operating system releases it when the process ends, however
-    it ends; the lock file is removed when the run ends.
-
-    Raises
-    ------
-    InputError
-        (argument ``"out"``) where another run holds it.
-    """
-
-    def __init__(self, path: str | os.PathLike[str]) -> None:
-        self.path = os.fspath(path) + ".lock"
-        self.fd: int | None = None
-
-    def __enter__(self) -> Self:
-        import fcntl
-
-        while True:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError as exc:
-                os.close(fd)
-                if exc.errno in (errno.EAGAIN, errno.EACCES):
-                    other = _read_pid(self.path)
-                    raise InputError(f"another run{f' (process {other})' if other else ''} is writing "
-                                     f"{self.path[:-5]!r}; wait for it, or give another file", "out",
-                                     value=self.path[:-5]) from None
-                raise
-            try:  # the file locked is still the one at the path (not removed by a run ending)
-                same = os.path.samestat(os.fstat(fd), os.stat(self.path))
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            os.close(fd)
-        os.ftruncate(fd, 0)
-        os.write(fd, json.dumps({"pid": os.getpid()}).encode())
-        self.fd = fd
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self.fd is None:
-            return
-        try:
-            os.remove(self.path)
-        except OSError:
-            pass
-        os.close(self.fd)
-        self.fd = None
-
-
-def _read_pid(path: str) -> int | None:
-    try:
-        with open(path, encoding="utf-8") as f:
-            return int(json.load(f)["pid"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
 
 
 __all__ = ["GridFile", "OutLock", "WriteError", "finished", "write_error"]
