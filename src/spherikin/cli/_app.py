@@ -60,7 +60,15 @@ class _App(typer.Typer):
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         _one_line_help(self)
         _guard_outputs(self)
-        return super().__call__(*args, **kwargs)
+        _SAID.clear()
+        status = super().__call__(*args, **kwargs)
+        if status == 130 and not _SAID and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            err_console.print("interrupted", highlight=False)  # Ctrl-C in typer's parsing or a callback
+        return status
+
+
+#: Whether "interrupted" has been said in this run (by a command's wrapper).
+_SAID: list[bool] = []
 
 
 # ---------------------------------------------------------------------- output paths
@@ -91,8 +99,9 @@ def _checking_outputs(callback: Callable[..., Any]) -> Callable[..., Any]:
         except KeyboardInterrupt:
             # one line, unless the command said where its results are (it then hands the
             # next Ctrl-C to spherikin.interrupts.exit_on_next_interrupt)
-            if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            if signal.getsignal(signal.SIGINT) is signal.default_int_handler and not _SAID:
                 err_console.print("interrupted", highlight=False)
+                _SAID.append(True)
             raise
 
     run._outputs_checked = True  # type: ignore[attr-defined]
