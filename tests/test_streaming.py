@@ -247,3 +247,10 @@ def test_a_full_disk_is_one_message_naming_the_file(tmp_path, monkeypatch):
     with pytest.raises(InputError, match="No space left"):
         sw.run(mech, sw.spec_from_ranges({"A": (0, 360, 1)}), out, chunk_points=50)
     assert not list(tmp_path.glob("s.nc.part-*"))
+
+
+def test_a_range_may_have_as_many_steps_as_a_sweep_has_samples():
+    from spherikin.cli._app import MAX_RANGE_STEPS
+    from spherikin.sweeps.grid import MAX_SAMPLES
+
+    assert MAX_RANGE_STEPS == MAX_SAMPLES

@@ -25,6 +25,11 @@ if TYPE_CHECKING:
     from ..model import Mechanism
 
 
+
+#: The most steps of one NAME=START:STOP:STEP range: a sweep's most samples
+#: (:data:`spherikin.sweeps.grid.MAX_SAMPLES`, not imported here: the sweeps are heavy).
+MAX_RANGE_STEPS = 100_000_000
+
 def one_line_paragraphs(text: str) -> str:
     """A docstring as help text: each paragraph's line breaks become spaces.
 
@@ -530,8 +535,8 @@ def parse_input_ranges(
             raise InputError(f"{option} {item!r}: expected START <= STOP and STEP > 0")
         if step == 0 or (stop - start) * step < 0:
             raise InputError(f"{option} {item!r}: STEP must be non-zero and lead from START to STOP")
-        if abs((stop - start) / step) > 10_000_000:
-            raise InputError(f"{option} {item!r}: more than 10,000,000 steps")
+        if abs((stop - start) / step) > MAX_RANGE_STEPS:
+            raise InputError(f"{option} {item!r}: more than {MAX_RANGE_STEPS:,} steps")
         if name in out:
             raise InputError(f"{option} {item!r}: input {name!r} given twice")
         out[name] = (start, stop, step) if in_degrees else (math.radians(start), math.radians(stop), math.radians(step))
