@@ -1,5 +1,5 @@
-"""The progress bars of the long commands (`spherikin design`, `spherikin optimize`): one
-bar per stage on standard error, with its count, a note and the time elapsed; and what a
+"""The progress bars of the long commands (`spherikin sweep`, `map`, `design`,
+`optimize`): one bar per stage on standard error, with its count, a note and the time elapsed; and what a
 run says where it is interrupted."""
 
 from __future__ import annotations
@@ -53,8 +53,7 @@ def stage_bars(enabled: bool, stages: Mapping[str, tuple[str, str]] = STAGES) ->
 
 def interrupted(out: Path) -> None:
     """Say where the partial results are (where there is a file); the caller re-raises
-    (exit status 130). A second Ctrl-C from now on ends the process at once (as
-    `spherikin sweep` and `map` do)."""
+    (exit status 130). A second Ctrl-C from now on ends the process at once."""
     from ..interrupts import exit_on_next_interrupt
 
     exit_on_next_interrupt(130)

@@ -3,14 +3,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import InputError
@@ -21,7 +18,6 @@ from ._app import (
     app,
     check_tol,
     console,
-    err_console,
     load,
     parse_input_ranges,
     parse_input_values,
@@ -30,6 +26,7 @@ from ._app import (
     with_absolute,
 )
 from ._output import print_table
+from ._progress import interrupted, stage_bars
 
 if TYPE_CHECKING:
     from ..model import Mechanism
@@ -39,11 +36,6 @@ sw = Lazy("spherikin.sweeps")
 _compute = Lazy("spherikin.sweeps.compute")
 _angles = Lazy("spherikin.kinematics.angles")
 
-#: Each stage's bar: its description and what it counts.
-_STAGES = {"poses": ("poses and analysis", "samples"), "locate": ("locating singular poses", "intervals"),
-           "curves": ("tracing curves", "seed points"), "designs": ("design sweeps", "designs")}
-
-
 def _ranges(items: list[str] | None, mech: Mechanism, option: str = "--input") -> dict[str, tuple[float, float, float]]:
     """``NAME=START:STOP:STEP`` (degrees) for input joints, kept in degrees, ascending."""
     return parse_input_ranges(items, mech, option, in_degrees=True, ascending=True)
@@ -52,39 +44,6 @@ def _ranges(items: list[str] | None, mech: Mechanism, option: str = "--input") -
 def _held(items: list[str] | None, mech: Mechanism) -> dict[str, float]:
     """``NAME=DEG`` for the held inputs, kept in degrees."""
     return parse_input_values(items, mech, "--hold", in_degrees=True)
-
-
-@contextmanager
-def _progress(enabled: bool) -> Iterator[Any]:
-    if not enabled:
-        yield None
-        return
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[unit]}"),
-               TimeElapsedColumn())
-    with Progress(*columns, console=err_console, transient=True) as bar:
-        tasks: dict[str, Any] = {}
-
-        def update(stage: str, done: int, total: int) -> None:
-            """`done` of `total` poses, samples or designs (not chunks) of one stage."""
-            if stage not in tasks:
-                description, unit = _STAGES.get(stage, (stage, ""))
-                tasks[stage] = bar.add_task(description, total=max(total, 1), unit=unit)
-            bar.update(tasks[stage], completed=done, total=max(total, 1))
-
-        yield update
-
-
-def _interrupted(out: Path) -> None:
-    """Say where the partial results are (where there is a file); the caller re-raises
-    (exit status 130). A second Ctrl-C from now on ends the process at once."""
-    from ..interrupts import exit_on_next_interrupt
-
-    exit_on_next_interrupt(130)
-    if out.is_file():
-        err_console.print(f"the results computed so far are in {escape(str(out))}; "
-                          "run the same command with --resume to complete it", highlight=False)
-    else:
-        err_console.print(f"interrupted before anything was written to {escape(str(out))}", highlight=False)
 
 
 def _fmt(x: Any, digits: int = 6) -> str:
@@ -172,12 +131,12 @@ def _grid_command(kind: str, mech: str, input: list[str] | None, hold: list[str]
                          "checkpoint-seconds")
     held = _held(hold, mechanism)
     spec = sw.spec_from_ranges(ranges, held, tol, branch, points)
-    with _progress(progress and not json_out) as update:
+    with stage_bars(progress and not json_out) as update:
         try:
             summary = _compute.run_file(mechanism, spec, out, resume=resume, chunk_points=chunk, progress=update,
                                         curves=curves, scheduler=scheduler, checkpoint_seconds=checkpoint_seconds)
         except KeyboardInterrupt:
-            _interrupted(out)
+            interrupted(out)
             raise
     method = summary.pop("branch_method")
     summary["out"] = str(out)
@@ -300,8 +259,6 @@ def design_command(
         from ._warm import warm_all
 
         warm_all()
-    from ._progress import interrupted, stage_bars
-
     with stage_bars(progress and not json_out) as update:
         try:
             ds = dz.run_design(mechanism, spec, out, scheduler=scheduler, chunk=chunk, resume=resume,
