@@ -312,7 +312,7 @@ def bench_scaling(sizes: tuple[int, ...] = (10**4, 10**5, 10**6, 10**7, 10**8)) 
     import tempfile
 
     rows: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory(prefix="spherikin-bench-", dir=HERE.parent) as tmp:
+    with tempfile.TemporaryDirectory(prefix="spherikin-bench-") as tmp:
         out = Path(tmp) / "s.nc"
         for n in sizes:
             step = 360.0 / (n - 1)
