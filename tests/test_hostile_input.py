@@ -556,3 +556,24 @@ def test_the_kennedy_plan_of_a_large_linkage_is_the_scans(seed: int) -> None:
     first = [(s.pair, s.candidates) for s in plan.steps if not s.retry]
     assert first == _kennedy_plan_by_scanning(n, pairs)
     assert len(first) > 0
+
+
+def test_no_answer_depends_on_the_hash_seed(tmp_path: Path) -> None:
+    """The same file gives the same JSON under different PYTHONHASHSEEDs (a set would be
+    refused; nothing else iterates over one in an order that reaches the answer)."""
+    import os
+    import subprocess
+    import sys
+
+    file = tmp_path / "m.json"
+    file.write_text(json.dumps(BASE), encoding="utf-8")
+    outputs = set()
+    for seed in ("0", "1", "12345"):
+        done = subprocess.run([sys.executable, "-c", "import sys; from spherikin.cli import main; sys.exit(main())",
+                               "analyze", str(file), "--input", "A=20", "--json"],
+                              capture_output=True, text=True, timeout=300, check=False,
+                              env={**os.environ, "PYTHONHASHSEED": seed})
+        assert done.returncode == 0, done.stderr
+        outputs.add(done.stdout)
+    assert len(outputs) == 1
+    assert json.loads(outputs.pop())["singularity"]["type"] in ("none", "I", "II", "III")
