@@ -282,8 +282,8 @@ def certify_orientation(mech: Mechanism, *, torsion: float = 0.0, mode: Sequence
     looked = 0
     while heap:
         dist, _, b = heapq.heappop(heap)
-        if limit != "search" and (witness is not None or looked > 200):
-            break
+        if limit != "search" and (witness is not None or looked > 50 or dist > radius + 5 * width):
+            break  # the radius is set; only the nearest boxes beyond it are searched for a witness
         kind = chart.enclose(b)
         if kind == "free":
             continue

@@ -78,7 +78,7 @@ def certify_command(
         "--branch", help="Closed-form assembly mode (default: the file's, as `spherikin sweep`).")] = None,
     jobs: Annotated[int, typer.Option(
         "--jobs", "-j", help="Processes that share the box queue of --input (0: one per core; the paving does "
-        "not depend on it).")] = 0,
+        "not depend on it).")] = 1,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Also write the JSON to this file.")] = None,
     plot: Annotated[Path | None, typer.Option(
         "--plot", help="Also draw the paving (.png, .svg, .pdf): free green, singular red with the witnesses, "
@@ -88,13 +88,15 @@ def certify_command(
         "singularity curves are drawn over the paving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help=(
         "Print one JSON object: verdict, inputs, types, min_width_deg, free, singular (box, witness), undecided, "
-        "unassembled, free_fraction, seconds; with --around: around, radius, witness, limit, seconds "
+        "unassembled, free_fraction, seconds; with --around: around, radius, witness, limit, bound, seconds; "
+        "with --around-orientation: around_orientation, mode, radius, witness, limit, bound, seconds "
         "(docs/json.md)."))] = False,
 ) -> None:
     """Prove a box of inputs free of type II (or type I) singularities on the file's
     assembly branch, by interval arithmetic (Arb) over the closed-form dyads: the box is split
     into free (proved), singular (with a witness pose the rank truth confirms), undecided
-    and unassembled boxes. Needs a mechanism that closes one RRR dyad at a time."""
+    and unassembled boxes. Needs a mechanism that closes one RRR dyad at a time; a wrist
+    whose legs are RRR dyads is certified in output coordinates with --around-orientation."""
     from ..certify.pave import certify as pave
     from ..certify.pave import certify_around
 
