@@ -254,3 +254,21 @@ def test_a_range_may_have_as_many_steps_as_a_sweep_has_samples():
     from spherikin.sweeps.grid import MAX_SAMPLES
 
     assert MAX_RANGE_STEPS == MAX_SAMPLES
+
+
+def test_netcdf_failing_on_a_full_disk_at_creation_is_one_message(tmp_path, monkeypatch):
+    # netCDF says only "HDF error" when the disk fills: the message says why
+    import os as _os
+    from types import SimpleNamespace
+
+    from spherikin.errors import InputError
+    from spherikin.sweeps import stream
+
+    def hdf_error(self):
+        raise RuntimeError("NetCDF: HDF error")
+
+    monkeypatch.setattr(stream.GridFile, "_fill_unwritten", hdf_error)
+    monkeypatch.setattr(_os, "statvfs", lambda path: SimpleNamespace(f_bavail=0, f_frsize=4096))
+    with pytest.raises(InputError, match="No space left on device"):
+        sw.run(load_mechanism("four-bar"), sw.spec_from_ranges({"A": (0, 10, 1)}), tmp_path / "s.nc")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

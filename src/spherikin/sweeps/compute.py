@@ -259,7 +259,7 @@ def run_file(
         try:
             summary = _fill(mech, spec, poser, grid, digest, chunks, progress, checkpoint_seconds, curves,
                             curve_step, scheduler)
-        except (WriteError, OSError) as exc:  # the part file may be broken: keep the last checkpoint
+        except (WriteError, OSError, RuntimeError) as exc:  # the part file may be broken: keep the last checkpoint
             grid.discard()
             if isinstance(exc, WriteError):
                 raise

@@ -245,8 +245,19 @@ class WriteError(InputError):
 
 
 def write_error(path: str, exc: BaseException) -> WriteError:
-    """The WriteError of `exc` (an OSError or netCDF's RuntimeError) writing `path`."""
+    """The WriteError of `exc` (an OSError or netCDF's RuntimeError) writing `path`.
+
+    netCDF says only "HDF error" where the disk is full: the free space of the file's
+    directory is looked at then, to say so.
+    """
     reason = os.strerror(exc.errno) if isinstance(exc, OSError) and exc.errno else str(exc)
+    if not isinstance(exc, OSError) or not exc.errno:
+        try:
+            st = os.statvfs(os.path.dirname(os.path.abspath(path)))
+            if st.f_bavail * st.f_frsize < (1 << 20):
+                reason = f"{os.strerror(28)} ({reason})"  # ENOSPC
+        except OSError:
+            pass
     return WriteError(f"cannot write {path!r}: {reason}", "out", value=path)
 
 

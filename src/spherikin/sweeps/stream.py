@@ -125,7 +125,10 @@ class GridFile:
         path = os.fspath(path)
         _remove_stale_parts(path)
         part = f"{path}.part-{os.getpid()}"
-        nc = nc4.Dataset(part, "w", format="NETCDF4")
+        try:
+            nc = nc4.Dataset(part, "w", format="NETCDF4")
+        except OSError as exc:
+            raise write_error(path, exc) from None
         try:
             for d, n in zip(layout.dims, layout.shape):
                 nc.createDimension(d, n)
@@ -156,9 +159,15 @@ class GridFile:
             with deferred_interrupts():
                 grid._fill_unwritten()  # every row not computed, until it is written
                 nc.sync()
-        except BaseException:
-            nc.close()
-            os.remove(part)
+        except BaseException as exc:
+            try:
+                nc.close()
+            except (OSError, RuntimeError):
+                pass
+            if os.path.exists(part):
+                os.remove(part)
+            if isinstance(exc, (OSError, RuntimeError)):
+                raise write_error(path, exc) from None
             raise
         return grid
 
@@ -200,9 +209,11 @@ class GridFile:
             with deferred_interrupts():
                 shutil.copyfile(path, part)
             nc = nc4.Dataset(part, "a")
-        except BaseException:
+        except BaseException as exc:
             if os.path.exists(part):
                 os.remove(part)
+            if isinstance(exc, (OSError, RuntimeError)):
+                raise write_error(path, exc) from None
             raise
         new = cls(nc, path, part, layout, fresh=False)
         new.complete = complete
