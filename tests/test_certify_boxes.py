@@ -235,6 +235,14 @@ def test_around_orientation_against_the_workspace_free_tilt(tmp_path: Path) -> N
     assert res.witness is not None and res.witness["tilt"] >= res.radius
     axes = _chart_poses(mech, res)
     assert int(analyze_poses(mech, axes, engine="numpy")["type"][0]) in (2, 3)
+    # soundness: orientations inside the certified tilt are reachable in the mode and not type II
+    from spherikin.certify.orient import _Chart
+
+    rng = np.random.default_rng(11)
+    pts = np.column_stack([res.radius * np.sqrt(rng.uniform(0, 1, 300)), rng.uniform(-180, 180, 300)])
+    inside = _Chart(mech, res.torsion, res.mode, ("II",)).poses(pts)
+    assert np.all(np.isfinite(inside))
+    assert not np.isin(analyze_poses(mech, inside, engine="numpy")["type"], (2, 3)).any()
 
 
 def _chart_poses(mech: spherikin.Mechanism, res: object) -> np.ndarray:
