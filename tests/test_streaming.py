@@ -272,3 +272,19 @@ def test_netcdf_failing_on_a_full_disk_at_creation_is_one_message(tmp_path, monk
     with pytest.raises(InputError, match="No space left on device"):
         sw.run(load_mechanism("four-bar"), sw.spec_from_ranges({"A": (0, 10, 1)}), tmp_path / "s.nc")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_an_unreachable_scheduler_is_refused_before_the_file_is_touched(tmp_path, monkeypatch):
+    from spherikin.errors import InputError
+    from spherikin.sweeps import runner
+
+    def unreachable(scheduler):
+        raise InputError("cannot connect", "scheduler", value=scheduler)
+
+    monkeypatch.setattr(runner, "dask_client", unreachable)
+    out = tmp_path / "s.nc"
+    out.write_bytes(b"an earlier file")
+    with pytest.raises(InputError, match="cannot connect"):
+        sw.run(load_mechanism("four-bar"), sw.spec_from_ranges({"A": (0, 10, 1)}), out, scheduler="tcp://x:1")
+    assert out.read_bytes() == b"an earlier file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.nc"]

@@ -246,27 +246,41 @@ def run_file(
     lay = layout(mech, spec, poser)
     kind = "numeric" if not poser.closed else ("sweep" if len(spec.axes) == 1 else "map")
     chunks = row_chunks(spec, chunk_points or CHUNK_POINTS[kind])
-    rows_per = chunks[0].stop - chunks[0].start
     path = os.fspath(out)
-    with OutLock(path):
-        if resume:
-            ended = finished(path, lay)
-            if ended is not None:
-                return {**ended, "branch_method": lay.attrs["branch_method"]}
-        grid = GridFile.resume(path, lay, rows_per) if resume else GridFile.create(path, lay, rows_per)
-        signs = is_square(mech) and (len(spec.axes) == 1 or curves)
-        digest = Digest(spec, lay, signs)
-        try:
-            summary = _fill(mech, spec, poser, grid, digest, chunks, progress, checkpoint_seconds, curves,
-                            curve_step, scheduler)
-        except (WriteError, OSError, RuntimeError) as exc:  # the part file may be broken: keep the last checkpoint
-            grid.discard()
-            if isinstance(exc, WriteError):
-                raise
-            raise write_error(path, exc) from None
-        except BaseException:
-            grid.close(complete=False, attrs={"summary": json.dumps(digest.tally.as_dict())})
+    if scheduler not in (None, "inline"):  # reached before the file is touched, or refused
+        scheduler = runner.dask_client(scheduler)
+    try:
+        with OutLock(path):
+            return _run_locked(mech, spec, poser, lay, chunks, path, resume, progress, checkpoint_seconds, curves,
+                               curve_step, scheduler)
+    finally:
+        if isinstance(scheduler, tuple):
+            scheduler[1]()
+
+
+def _run_locked(mech: Mechanism, spec: SweepSpec, poser: Poser, lay: Any, chunks: list[slice], path: str,
+                resume: bool, progress: Callable[[str, int, int], None] | None, checkpoint_seconds: float,
+                curves: bool, curve_step: float, scheduler: Any) -> dict[str, Any]:
+    """:func:`run_file` while holding the file's lock."""
+    rows_per = chunks[0].stop - chunks[0].start
+    if resume:
+        ended = finished(path, lay)
+        if ended is not None:
+            return {**ended, "branch_method": lay.attrs["branch_method"]}
+    grid = GridFile.resume(path, lay, rows_per) if resume else GridFile.create(path, lay, rows_per)
+    signs = is_square(mech) and (len(spec.axes) == 1 or curves)
+    digest = Digest(spec, lay, signs)
+    try:
+        summary = _fill(mech, spec, poser, grid, digest, chunks, progress, checkpoint_seconds, curves,
+                        curve_step, scheduler)
+    except (WriteError, OSError) as exc:  # the part file may be broken: keep the last checkpoint
+        grid.discard()
+        if isinstance(exc, WriteError):
             raise
+        raise write_error(path, exc) from None
+    except BaseException:
+        grid.close(complete=False, attrs={"summary": json.dumps(digest.tally.as_dict())})
+        raise
     return {**summary, "branch_method": lay.attrs["branch_method"]}
 
 
@@ -307,13 +321,14 @@ def _fill(mech: Mechanism, spec: SweepSpec, poser: Poser, grid: GridFile, digest
 
 def _computed(mech: Mechanism, spec: SweepSpec, poser: Poser, chunks: list[slice], todo: Sequence[int],
               scheduler: Any) -> Iterator[tuple[int, dict[str, NDArray[Any]]]]:
-    """The chunks `todo`, computed here in order or on a dask.distributed cluster (as
-    they finish)."""
+    """The chunks `todo`, computed here in order, or on a dask.distributed cluster (as
+    they finish) where `scheduler` is a (client, release) of
+    :func:`~spherikin.sweeps.runner.dask_client` (released at the end)."""
     if scheduler in (None, "inline"):
         for k in todo:
             yield k, chunk_variables(mech, spec, poser, chunks[k])
         return
-    client, release = runner.dask_client(scheduler)
+    client, release = scheduler
     futures: list[Any] = []
     try:
         from dask.distributed import as_completed
