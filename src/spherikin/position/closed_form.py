@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import product
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -175,6 +176,28 @@ def _axis_terms(mech: Mechanism) -> tuple[FloatArray, FloatArray]:
     return rodrigues_terms(mech.axes)
 
 
+def _cones(d: Any, rb: NDArray[Any], rel: NDArray[Any], a: NDArray[Any], jl: NDArray[Any],
+           body: Any) -> tuple[NDArray[Any], ...]:
+    """The two cones of dyad `d` with the bodies placed so far (rotations `rb` of the
+    bodies, `rel` of each link in its body): the axes p and q its ends turn about (frame
+    coordinates), and p, m on the first body and q, m on the second in the bodies' own
+    coordinates (px, mx, qy, my; the arcs p-m and q-m are the cones' radii)."""
+    def side(j: int, b: int) -> int:
+        return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
+
+    def other(j: int, b: int) -> int:
+        return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
+
+    kp, kq = other(d.p, d.x), other(d.q, d.y)
+    p = np.einsum("...ab,b->...a", rb[..., body[kp], :, :] @ rel[..., kp, :, :], a[d.p])
+    q = np.einsum("...ab,b->...a", rb[..., body[kq], :, :] @ rel[..., kq, :, :], a[d.q])
+    px = np.einsum("...ab,b->...a", rel[..., side(d.p, d.x), :, :], a[d.p])
+    mx = np.einsum("...ab,b->...a", rel[..., side(d.m, d.x), :, :], a[d.m])
+    qy = np.einsum("...ab,b->...a", rel[..., side(d.q, d.y), :, :], a[d.q])
+    my = np.einsum("...ab,b->...a", rel[..., side(d.m, d.y), :, :], a[d.m])
+    return p, q, px, mx, qy, my
+
+
 def closed_form_links(
     mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs: tuple[float, ...], flat: int | None = None
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -204,20 +227,8 @@ def closed_form_links(
     body = plan.body_of_link
     discs = []
 
-    def side(j: int, b: int) -> int:
-        return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
-
-    def other(j: int, b: int) -> int:
-        return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
-
     for i, (d, sign) in enumerate(zip(plan.dyads, signs)):
-        kp, kq = other(d.p, d.x), other(d.q, d.y)
-        p = np.einsum("...ab,b->...a", rb[..., body[kp], :, :] @ rel[..., kp, :, :], a[d.p])
-        q = np.einsum("...ab,b->...a", rb[..., body[kq], :, :] @ rel[..., kq, :, :], a[d.q])
-        px = np.einsum("...ab,b->...a", rel[..., side(d.p, d.x), :, :], a[d.p])
-        mx = np.einsum("...ab,b->...a", rel[..., side(d.m, d.x), :, :], a[d.m])
-        qy = np.einsum("...ab,b->...a", rel[..., side(d.q, d.y), :, :], a[d.q])
-        my = np.einsum("...ab,b->...a", rel[..., side(d.m, d.y), :, :], a[d.m])
+        p, q, px, mx, qy, my = _cones(d, rb, rel, a, jl, body)
         cp, cq = np.sum(px * mx, axis=-1), np.sum(qy * my, axis=-1)
         m, disc = circle_intersection(p, q, cp, cq, np.full(batch, sign))
         if i == flat:
@@ -288,12 +299,6 @@ def discriminant_slopes(mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs:
     rb[..., 0, :, :] = eye
     body = plan.body_of_link
 
-    def side(j: int, b: int) -> int:
-        return int(jl[j, 0]) if body[int(jl[j, 0])] == b else int(jl[j, 1])
-
-    def other(j: int, b: int) -> int:
-        return int(jl[j, 1]) if body[int(jl[j, 0])] == b else int(jl[j, 0])
-
     def unit(v: NDArray[np.complex128]) -> NDArray[np.complex128]:
         return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
 
@@ -308,13 +313,7 @@ def discriminant_slopes(mech: Mechanism, plan: DyadPlan, vec: FloatArray, signs:
     discs, slopes = [], []
     with np.errstate(invalid="ignore", divide="ignore"):
         for d, sign in zip(plan.dyads, signs):
-            kp, kq = other(d.p, d.x), other(d.q, d.y)
-            p = np.einsum("...ab,b->...a", rb[..., body[kp], :, :] @ rel[..., kp, :, :], a[d.p])
-            q = np.einsum("...ab,b->...a", rb[..., body[kq], :, :] @ rel[..., kq, :, :], a[d.q])
-            px = np.einsum("...ab,b->...a", rel[..., side(d.p, d.x), :, :], a[d.p])
-            mx = np.einsum("...ab,b->...a", rel[..., side(d.m, d.x), :, :], a[d.m])
-            qy = np.einsum("...ab,b->...a", rel[..., side(d.q, d.y), :, :], a[d.q])
-            my = np.einsum("...ab,b->...a", rel[..., side(d.m, d.y), :, :], a[d.m])
+            p, q, px, mx, qy, my = _cones(d, rb, rel, a, jl, body)
             cp, cq = np.sum(px * mx, axis=-1), np.sum(qy * my, axis=-1)
             g = np.sum(p * q, axis=-1)
             den = 1.0 - g * g
