@@ -210,18 +210,26 @@ def _pave(pr: _Pruner, boxes: Sequence[Box], width: float) -> tuple[list[Box], l
     narrow: list[Box] = []
     stack = list(reversed(boxes))
     while stack:
-        b = stack.pop()
-        kind, side = pr.classify(b)
-        if kind == "free":
-            free.append(b)
-        elif kind == "unassembled":
-            unassembled.append(b)
-        elif _width(b) > width:
-            left, right = _split(b, side)
-            stack += [right, left]
-        else:
-            narrow.append(b)
+        halves = _visit(pr, stack.pop(), width, free, unassembled, narrow)
+        if halves is not None:
+            stack += [halves[1], halves[0]]
     return free, unassembled, narrow
+
+
+def _visit(pr: _Pruner, b: Box, width: float, free: list[Box], unassembled: list[Box],
+           narrow: list[Box]) -> tuple[Box, Box] | None:
+    """Classify box `b` into `free`, `unassembled` or (no wider than `width`) `narrow`;
+    else its two halves, to be visited."""
+    kind, side = pr.classify(b)
+    if kind == "free":
+        free.append(b)
+    elif kind == "unassembled":
+        unassembled.append(b)
+    elif _width(b) > width:
+        return _split(b, side)
+    else:
+        narrow.append(b)
+    return None
 
 
 #: the pruner of a process pool's workers (inherited by fork; never pickled)
@@ -250,16 +258,9 @@ def _pave_parallel(pr: _Pruner, whole: Box, width: float, jobs: int) -> tuple[li
     narrow: list[Box] = []
     queue: deque[Box] = deque([whole])
     while queue and len(queue) < 8 * jobs:
-        b = queue.popleft()
-        kind, side = pr.classify(b)
-        if kind == "free":
-            free.append(b)
-        elif kind == "unassembled":
-            unassembled.append(b)
-        elif _width(b) > width:
-            queue.extend(_split(b, side))
-        else:
-            narrow.append(b)
+        halves = _visit(pr, queue.popleft(), width, free, unassembled, narrow)
+        if halves is not None:
+            queue.extend(halves)
     if len(queue) < 2 or "fork" not in mp.get_all_start_methods():
         parts = [_pave(pr, list(queue), width)]
     else:
