@@ -605,9 +605,25 @@ def main() -> None:
         *single_call_lines(single),
         *cli_path_lines(cli_sweep, cli_map),
     ]
-    notes = (HERE / "NOTES.md").read_text() if (HERE / "NOTES.md").exists() else ""
-    (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + notes)
+    (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + KEPT + "\n" + kept_text(HERE / "RESULTS.md"))
     print("\n".join(lines))
+
+
+#: The line after the tables this script writes; what follows it in RESULTS.md (the
+#: notes, the earlier measurements) is kept when the tables are written anew.
+KEPT = "<!-- Above: written by benchmarks/bench.py. Below: notes and earlier measurements, kept. -->"
+
+
+def kept_text(path: Path) -> str:
+    """What RESULTS.md holds after :data:`KEPT` (all of it after its first table section
+    where the line is not there yet)."""
+    if not path.exists():
+        return ""
+    text = path.read_text()
+    if KEPT in text:
+        return text.split(KEPT, 1)[1].lstrip("\n")
+    at = text.find("\n## ", text.find("## Results"))
+    return text[at + 1:] if at >= 0 else ""
 
 
 if __name__ == "__main__":
