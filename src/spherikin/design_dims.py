@@ -38,7 +38,11 @@ pose located), and recorded per design:
   four-bar the angle at C between coupler and rocker;
 - ``inverse_condition``: 1 / the condition number of the output Jacobian at the design's
   file pose (a wrist's home pose; :mod:`spherikin.workspace.jacobian`), for mechanisms of
-  several inputs.
+  several inputs;
+- with ``wrist`` (a coarse workspace grid, :func:`spherikin.design_range.wrist_grid`), for a
+  wrist (:func:`spherikin.design_range.is_wrist`: three inputs, a link's rotation the
+  output) ``free_tilt`` (degrees), ``free_tilt_lower_bound`` and ``gci`` in the file's
+  working mode (:func:`spherikin.design_range.wrist_measures`; about a second a design).
 
 With no input to sweep (``inputs`` empty) only the pose, the Grashof class and
 ``inverse_condition`` are computed.
@@ -57,7 +61,7 @@ from typing import Any
 import numpy as np
 
 from . import designs
-from .design_range import swept_range
+from .design_range import is_wrist, swept_range, wrist_measures
 from .design_space import (
     DEFAULTS,
     FUNCTIONS,
@@ -97,6 +101,8 @@ class FamilySpec:
     certify : float or None
         With a value (degrees, the smallest box of the paving), each input's swept
         range is also certified (:func:`spherikin.designs.certified_widest`).
+    wrist : (tilt stop, tilt step, azimuth step) or None
+        With a value (degrees), a wrist's workspace measures on that grid.
     """
 
     family: str
@@ -105,6 +111,7 @@ class FamilySpec:
     inputs: tuple[Axis, ...]
     tol: float = TOL
     certify: float | None = None
+    wrist: tuple[float, float, float] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -117,13 +124,16 @@ class FamilySpec:
             "tol": self.tol}
         if self.certify is not None:
             data["certify"] = self.certify
+        if self.wrist is not None:
+            data["wrist"] = list(self.wrist)
         return json.dumps(data, sort_keys=True)
 
     @staticmethod
     def from_json(text: str) -> FamilySpec:
         d = json.loads(text)
         return FamilySpec(d["family"], tuple(Axis(*a) for a in d["dim"]), dict(d["fixed"]),
-                          tuple(Axis(*a) for a in d["inputs"]), float(d["tol"]), d.get("certify"))
+                          tuple(Axis(*a) for a in d["inputs"]), float(d["tol"]), d.get("certify"),
+                          None if d.get("wrist") is None else tuple(d["wrist"]))
 
     def point(self, flat: int) -> tuple[float, ...]:
         where = np.unravel_index(int(flat), self.shape)
@@ -259,6 +269,8 @@ def evaluate(spec: FamilySpec, point: Sequence[float]) -> dict[str, Any]:
                         row[f"{k}_{a.name}"] = v
         row.update(transmission_stats(mech, np.concatenate(poses) if poses else mech.axes[None]))
         row["inverse_condition"] = inverse_condition(mech)
+        if spec.wrist is not None and is_wrist(mech):
+            row.update(wrist_measures(mech, spec.wrist, spec.tol))
         g = four_bar_grashof(mech)
         row["grashof_class"] = "" if g is None else g.kind
         if g is not None and g.kind == "change point":
@@ -306,7 +318,8 @@ def probe(spec: FamilySpec, limit: int = 2000) -> Mechanism:
 
 def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = None,
                 inputs: Mapping[str, tuple[float, float, float]] | None = None, tol: float = TOL,
-                step: float = 2.0, certify: float | None = None) -> tuple[FamilySpec, Mechanism]:
+                step: float = 2.0, certify: float | None = None,
+                wrist: tuple[float, float, float] | None = None) -> tuple[FamilySpec, Mechanism]:
     """A :class:`FamilySpec` from the command line's texts, and a mechanism of it.
 
     Parameters
@@ -319,12 +332,14 @@ def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = 
         The range swept per design (default -180:180 in `step`).
     certify : float, optional
         Certify each range too, boxes down to this width (degrees).
+    wrist : (tilt stop, tilt step, azimuth step), optional
+        Record a wrist's workspace measures on this grid (degrees).
 
     Raises
     ------
     InputError
         Arguments ``"family"``, ``"dim"``, ``"set"``, ``"inputs"``, ``"certify"`` (a family
-        that cannot be certified: one without a closed form).
+        that cannot be certified: one without a closed form), ``"wrist"`` (not a wrist).
     """
     fam = family_name(family)
     if fam is None:
@@ -350,7 +365,11 @@ def family_spec(family: str, dims: Sequence[str], fixed: Sequence[str] | None = 
             raise InputError("the range must contain 0 (the design's file pose)", "inputs", key=n)
     if certify is not None:
         certify = designs.check_certify(mech, certify)
-    spec = FamilySpec(fam, grid, held, designs.default_inputs(mech, given, step), tol, certify)
+    if wrist is not None and not is_wrist(mech):
+        raise InputError(f"the {fam} family is not a wrist (three inputs and a link's rotation as the output)",
+                         "wrist")
+    spec = FamilySpec(fam, grid, held, designs.default_inputs(mech, given, step), tol, certify,
+                      None if wrist is None else tuple(float(v) for v in wrist))  # type: ignore[arg-type]
     return spec, mech
 
 
@@ -404,6 +423,13 @@ def empty_dataset(spec: FamilySpec, mech: Mechanism) -> Any:
                 **deg, "long_name": f"{s} transmission angle at {j} over the swept range"})
     if spec.certify is not None:
         data.update(designs.certified_variables(dims, per_input))
+    if spec.wrist is not None:
+        data["free_tilt"] = (dims, np.full(shape, np.nan), {
+            **deg, "long_name": "largest singularity-free tilt about home in the file's working mode"})
+        data["free_tilt_lower_bound"] = (dims, np.zeros(shape, bool), {
+            "long_name": "nothing bounds free_tilt within the wrist grid: it is the grid's tilt stop, a lower bound"})
+        data["gci"] = (dims, np.full(shape, np.nan), {
+            "long_name": "global conditioning index of the file's working mode on the wrist grid"})
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({
         "title": f"spherikin design of the {spec.family} family", "kind": "design", "family": spec.family,
@@ -413,6 +439,8 @@ def empty_dataset(spec: FamilySpec, mech: Mechanism) -> Any:
     })
     if spec.certify is not None:
         ds.attrs["certify_min_width"] = spec.certify
+    if spec.wrist is not None:
+        ds.attrs["wrist_grid"] = ":".join(f"{v:g}" for v in spec.wrist)
     return ds
 
 
@@ -432,7 +460,8 @@ def store(ds: Any, spec: FamilySpec, flat: int, row: Mapping[str, Any]) -> None:
         if f"pose_{k}" in ds:
             ds[f"pose_{k}"].values[where] = v
     for k, v in row.items():
-        if (k.startswith("transmission_") or k in ("min_transmission", "inverse_condition")) and k in ds:
+        if (k.startswith("transmission_") or k in ("min_transmission", "inverse_condition", "free_tilt",
+                                                    "free_tilt_lower_bound", "gci")) and k in ds:
             ds[k].values[where] = v
 
 
@@ -471,7 +500,7 @@ def summarize(ds: Any) -> dict[str, Any]:
     """Counts, the designs of each Grashof class, and per input the best design by
     ``widest_free_ii`` (with ``full_turns``; with certification also by
     ``certified_widest_free_ii``, with ``certified_full_turns``) and overall by
-    ``min_transmission``."""
+    ``min_transmission`` (and ``free_tilt``, ``gci`` where recorded)."""
     dims = list(ds["computed"].dims)
     valid = ds["valid"].values
 
@@ -493,10 +522,11 @@ def summarize(ds: Any) -> dict[str, Any]:
         if "certified_full_turn" in ds:
             best["certified_full_turns"] = int(ds["certified_full_turn"].values[..., i].sum())
         out["best"][str(n)] = best
-    m = ds["min_transmission"].values
-    if np.isfinite(m).any():
-        w = np.unravel_index(int(np.nanargmax(m)), m.shape)
-        out["min_transmission"] = {"value": float(m[w]), "design": at(tuple(int(x) for x in w))}
+    for f in ("min_transmission", "free_tilt", "gci"):
+        m = ds[f].values if f in ds else np.array([np.nan])
+        if np.isfinite(m).any():
+            w = np.unravel_index(int(np.nanargmax(m)), m.shape)
+            out[f] = {"value": float(m[w]), "design": at(tuple(int(x) for x in w))}
     return out
 
 

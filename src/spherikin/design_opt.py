@@ -11,7 +11,11 @@ The objective is maximised:
 - ``min_transmission``: the smallest distance of the output link's transmission angles
   from a dead centre over the swept range (degrees, 90 best);
 - ``conditioning``: 1 / the condition number of the output Jacobian at the design's file
-  pose (1 isotropic: the Agile Eye at home); with no constraint no input is swept.
+  pose (1 isotropic: the Agile Eye at home); with no constraint no input is swept;
+- ``free_tilt``, ``gci`` (wrists only: three inputs, a link's rotation the output): the
+  largest singularity-free tilt about home (degrees) and the global conditioning index of
+  the file's working mode, on the coarse workspace grid ``wrist_grid``
+  (:func:`spherikin.design_range.wrist_measures`); with no constraint no input is swept.
 
 A constraint ``full_turn`` asks every input to turn 360 degrees with no type II pose.
 
@@ -48,11 +52,15 @@ import numpy as np
 
 from . import design_dims as dd
 from . import designs
+from .design_range import is_wrist
+from .design_range import wrist_grid as wrist_grid_of
 from .errors import InputError
 from .sweeps import runner
 from .tolerances import TOL
 
-OBJECTIVES = ("widest_free_ii", "widest_free", "min_transmission", "conditioning")
+OBJECTIVES = ("widest_free_ii", "widest_free", "min_transmission", "conditioning", "free_tilt", "gci")
+#: The objectives that need a wrist's workspace measures.
+WRIST_OBJECTIVES = ("free_tilt", "gci")
 CONSTRAINTS = ("full_turn",)
 #: The scores of an infeasible design (minus its objective) and of one that does not assemble.
 INFEASIBLE = 1000.0
@@ -93,13 +101,20 @@ class Problem:
 
 def problem(family: str, dims: Sequence[str] | Mapping[str, Sequence[float]], fixed: Sequence[str] | None = None,
             objective: str = "widest_free_ii", constraints: Sequence[str] = (),
-            inputs: Mapping[str, tuple[float, float, float]] | None = None, tol: float = TOL) -> Problem:
+            inputs: Mapping[str, tuple[float, float, float]] | None = None, tol: float = TOL,
+            wrist_grid: Sequence[float] | str | None = None) -> Problem:
     """A :class:`Problem` from texts (``NAME=LO:HI``, ``NAME=DEG``) or a mapping name -> (lo, hi).
+
+    `wrist_grid` (``STOP:STEP:AZSTEP`` or a triple, degrees; default
+    :data:`spherikin.design_range.WRIST_GRID`) is the workspace grid of the objectives
+    ``free_tilt`` and ``gci``.
 
     Raises
     ------
     InputError
-        Arguments ``"dim"``, ``"set"``, ``"objective"``, ``"constraint"``, ``"inputs"``.
+        Arguments ``"dim"``, ``"set"``, ``"objective"``, ``"constraint"``, ``"inputs"``,
+        ``"wrist_grid"``; ``"objective"`` for ``free_tilt`` or ``gci`` of a family that is
+        not a wrist.
     """
     if objective not in OBJECTIVES:
         raise InputError(f"expected one of {', '.join(OBJECTIVES)}", "objective", value=objective)
@@ -113,9 +128,15 @@ def problem(family: str, dims: Sequence[str] | Mapping[str, Sequence[float]], fi
     bounds = [dd.parse_dim(fam, t, bounds=True) for t in texts]
     # a grid of the two ends of each bound: family_spec checks the names and finds a mechanism
     grid = [f"{n}={lo}:{hi}:{hi - lo}" for n, lo, hi in bounds]  # type: ignore[misc]
-    spec, _ = dd.family_spec(fam, grid, fixed, inputs, tol)
-    if objective == "conditioning" and not constraints and not inputs:  # nothing needs a sweep
-        spec = dd.FamilySpec(spec.family, spec.dims, spec.fixed, (), spec.tol)
+    wrist = wrist_grid_of(wrist_grid) if objective in WRIST_OBJECTIVES else None
+    spec, mech = dd.family_spec(fam, grid, fixed, inputs, tol)
+    if wrist is not None:
+        if not is_wrist(mech):
+            raise InputError(f"{objective} is a wrist's objective; the {fam} family is not a wrist (three inputs "
+                             "and a link's rotation as the output)", "objective", value=objective)
+        spec = dd.FamilySpec(spec.family, spec.dims, spec.fixed, spec.inputs, spec.tol, spec.certify, wrist)
+    if objective in ("conditioning", *WRIST_OBJECTIVES) and not constraints and not inputs:  # nothing needs a sweep
+        spec = dd.FamilySpec(spec.family, spec.dims, spec.fixed, (), spec.tol, None, spec.wrist)
     return Problem(spec, objective, tuple(dict.fromkeys(constraints)))
 
 
@@ -128,6 +149,8 @@ def objective_value(prob: Problem, row: Mapping[str, Any]) -> tuple[float, bool]
         v = float(row["min_transmission"])
     elif prob.objective == "conditioning":
         v = float(row["inverse_condition"])
+    elif prob.objective in WRIST_OBJECTIVES:
+        v = float(row.get(prob.objective, math.nan))
     else:
         v = min(float(row[f"{prob.objective}_{n}"]) for n in names)
     feasible = all(row[f"full_turn_{n}"] for n in names) if "full_turn" in prob.constraints else True
@@ -343,13 +366,21 @@ def history_dataset(prob: Problem, result: Result) -> Any:
                                                        float), {"units": "deg"})
     data["inverse_condition"] = ("evaluation", np.array([r.get("inverse_condition", math.nan) for r in result.rows],
                                                         float))
+    if prob.spec.wrist is not None:
+        data["free_tilt"] = ("evaluation", np.array([r.get("free_tilt", math.nan) for r in result.rows], float),
+                             {"units": "deg"})
+        data["free_tilt_lower_bound"] = ("evaluation", np.array(
+            [bool(r.get("free_tilt_lower_bound", False)) for r in result.rows], bool))
+        data["gci"] = ("evaluation", np.array([r.get("gci", math.nan) for r in result.rows], float))
     ds = xr.Dataset(data, coords={"evaluation": np.arange(n), "input": np.array(inputs, dtype=str)})
     ds.attrs.update({"title": f"spherikin optimize of the {prob.family} family", "kind": "optimize",
                      "family": prob.family, "objective": prob.objective, "constraints": ",".join(prob.constraints),
                      "parameters": ",".join(prob.names), "spec": prob.spec.as_json(),
                      "best": json.dumps(result.summary(), sort_keys=True)})
+    if prob.spec.wrist is not None:
+        ds.attrs["wrist_grid"] = ":".join(f"{v:g}" for v in prob.spec.wrist)
     return ds
 
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "Problem", "Result", "best_file", "certify_best", "history_dataset",
+__all__ = ["CONSTRAINTS", "OBJECTIVES", "WRIST_OBJECTIVES", "Problem", "Result", "best_file", "certify_best", "history_dataset",
            "objective_value", "optimize", "problem", "score", "tie_break"]

@@ -224,5 +224,81 @@ def certified_variables(dims: tuple[str, ...], per_input: tuple[int, ...]) -> di
     }
 
 
-__all__ = ["CERTIFIED_FIELDS", "RESULT_FIELDS", "WIDEST_FIELDS", "WIDEST_TYPES", "certified_variables",
-           "certified_widest", "check_certify", "free_range", "swept_range", "widest_free"]
+#: The default coarse workspace grid of a wrist's design measures: tilt stop, tilt step,
+#: azimuth step (degrees; tilt from 0, azimuth -180 to 180, torsion 0).
+WRIST_GRID = (90.0, 3.0, 10.0)
+#: The per-design wrist fields (:func:`wrist_measures`).
+WRIST_FIELDS = ("free_tilt", "free_tilt_lower_bound", "gci")
+
+
+def is_wrist(mech: Mechanism) -> bool:
+    """A wrist: three inputs and the rotation of a link as the output (no output point)."""
+    return len(mech.inputs) == 3 and mech.output.point is None
+
+
+def wrist_grid(value: Sequence[float] | str | None) -> tuple[float, float, float]:
+    """The wrist grid (tilt stop, tilt step, azimuth step; degrees) from ``STOP:STEP:AZSTEP``
+    or a triple; None gives :data:`WRIST_GRID`.
+
+    Raises
+    ------
+    InputError
+        Argument ``"wrist_grid"``: not three numbers, a tilt stop outside (0, 180], a step
+        not positive.
+    """
+    if value is None:
+        return WRIST_GRID
+    try:
+        parts = [float(v) for v in (value.split(":") if isinstance(value, str) else value)]
+    except (TypeError, ValueError):
+        parts = []
+    if len(parts) != 3 or not all(math.isfinite(v) for v in parts):
+        raise InputError("expected TILT_STOP:TILT_STEP:AZIMUTH_STEP (degrees), e.g. 90:3:10", "wrist_grid",
+                         value=value)
+    stop, step, az = parts
+    if not 0.0 < stop <= 180.0 or step <= 0.0 or az <= 0.0:
+        raise InputError("expected a tilt stop in (0, 180] and positive steps", "wrist_grid", value=value)
+    return stop, step, az
+
+
+def wrist_measures(mech: Mechanism, grid: Sequence[float] = WRIST_GRID, tol: float = TOL) -> dict[str, Any]:
+    """A wrist's workspace measures in the file's working mode, on a coarse grid (tilt 0 to
+    ``grid[0]`` in ``grid[1]``, azimuth -180 to 180 in ``grid[2]``, torsion 0; degrees), as
+    :func:`spherikin.workspace.run_workspace` with its curves computes them:
+    ``free_tilt`` (its ``largest_free_tilt``, degrees), ``free_tilt_lower_bound`` (nothing
+    bounds it within the grid) and ``gci``. NaN (and false) where the file's pose is in no
+    working mode of the grid.
+    """
+    import dataclasses
+
+    from .workspace import run_workspace, summarize_workspace, workspace_spec
+
+    stop, step, az = (float(v) for v in grid)
+    spec = workspace_spec(mech, tilt=(0.0, stop, step), azimuth=(-180.0, 180.0, az), torsion=0.0, tol=tol)
+    if spec.home is None or spec.home not in spec.modes:
+        return {"free_tilt": math.nan, "free_tilt_lower_bound": False, "gci": math.nan}
+    spec = dataclasses.replace(spec, modes=(spec.home,))
+    mode = summarize_workspace(run_workspace(mech, spec, curves=True))["modes"][0]
+    free, gci = mode["largest_free_tilt"], mode["gci"]
+    return {"free_tilt": math.nan if free is None else float(free),
+            "free_tilt_lower_bound": bool(mode["largest_free_tilt_lower_bound"]),
+            "gci": math.nan if gci is None else float(gci)}
+
+
+__all__ = [
+    "CERTIFIED_FIELDS",
+    "RESULT_FIELDS",
+    "WIDEST_FIELDS",
+    "WIDEST_TYPES",
+    "WRIST_FIELDS",
+    "WRIST_GRID",
+    "certified_variables",
+    "certified_widest",
+    "check_certify",
+    "free_range",
+    "is_wrist",
+    "swept_range",
+    "widest_free",
+    "wrist_grid",
+    "wrist_measures",
+]

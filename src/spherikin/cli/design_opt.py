@@ -17,6 +17,7 @@ from ._progress import interrupted, stage_bars
 
 dd = Lazy("spherikin.design_dims")
 do = Lazy("spherikin.design_opt")
+dr = Lazy("spherikin.design_range")
 
 
 def _input_ranges(items: list[str] | None) -> dict[str, tuple[float, float, float]]:
@@ -37,13 +38,14 @@ def _input_ranges(items: list[str] | None) -> dict[str, tuple[float, float, floa
 
 def family_design(family: str, dims: list[str], fixed: list[str] | None, inputs: list[str] | None,
                   scheduler: str | None, chunk: int, out: Path, resume: bool, tol: float, json_out: bool,
-                  progress: bool, certify: float | None = None) -> None:
+                  progress: bool, certify: float | None = None, wrist: str | None = None) -> None:
     """The family way of `spherikin design`: a grid over the family's dimensions (`certify`:
     the smallest box, degrees, where each range is also certified)."""
     if chunk < 1:
         raise InputError(f"expected a positive number of designs, got {chunk}", "chunk")
     check_tol(tol)
-    spec, mech = dd.family_spec(family, dims, fixed, _input_ranges(inputs), tol, certify=certify)
+    grid = None if wrist is None else dr.wrist_grid(wrist or None)
+    spec, mech = dd.family_spec(family, dims, fixed, _input_ranges(inputs), tol, certify=certify, wrist=grid)
     if scheduler != "inline":
         from ._warm import warm_all
 
@@ -84,6 +86,9 @@ def family_design(family: str, dims: list[str], fixed: list[str] | None, inputs:
     if "min_transmission" in summary:
         m = summary["min_transmission"]
         table.add_row("best min_transmission", f"{m['value']:.6g} deg at {at(m['design'])}")
+    for f, unit in (("free_tilt", " deg"), ("gci", "")):
+        if f in summary:
+            table.add_row(f"best {f}", f"{summary[f]['value']:.6g}{unit} at {at(summary[f]['design'])}")
     print_table(table)
     if not summary["complete"]:
         console.print("[yellow]incomplete[/yellow]: run again with --resume to complete it")
@@ -99,7 +104,7 @@ def optimize_command(
     set_: Annotated[list[str] | None, typer.Option(
         "--set", help="NAME=DEG: hold a dimension at a value (signs such as branch: +1 or -1).")] = None,
     objective: Annotated[str, typer.Option(
-        help="What to maximise: widest_free_ii, widest_free, min_transmission or conditioning (1 / the condition number of the output Jacobian at the file pose).")] = "widest_free_ii",
+        help="What to maximise: widest_free_ii, widest_free, min_transmission, conditioning (1 / the condition number of the output Jacobian at the file pose), or for a wrist free_tilt (the largest singularity-free tilt about home, degrees) or gci (the global conditioning index), in the file's working mode on --wrist-grid.")] = "widest_free_ii",
     constraint: Annotated[list[str] | None, typer.Option(
         help="A constraint the design must meet: full_turn (every input turns 360 degrees without type II).")] = None,
     input: Annotated[list[str] | None, typer.Option(
@@ -119,6 +124,9 @@ def optimize_command(
         "range): certified in the summary."))] = False,
     min_width: Annotated[float, typer.Option(
         "--min-width", help="With --certify: degrees, the smallest box of the proof.")] = 0.5,
+    wrist_grid_: Annotated[str | None, typer.Option(
+        "--wrist-grid", help="With --objective free_tilt or gci: TILT_STOP:TILT_STEP:AZIMUTH_STEP, degrees, the "
+        "workspace grid of each design (tilt from 0, azimuth -180 to 180, torsion 0; default 90:3:10).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the result as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
@@ -128,7 +136,10 @@ def optimize_command(
     if out.exists() and not force:
         raise InputError(f"--out {str(out)!r}: the file exists; give --force to overwrite it")
     check_tol(tol)
-    problem = do.problem(family, dim or [], set_, objective, constraint or [], _input_ranges(input), tol)
+    if wrist_grid_ is not None and objective not in do.WRIST_OBJECTIVES:
+        raise InputError("--wrist-grid is the grid of --objective free_tilt or gci", "wrist_grid")
+    problem = do.problem(family, dim or [], set_, objective, constraint or [], _input_ranges(input), tol,
+                         wrist_grid_)
     if scheduler != "inline":
         from ._warm import warm_all
 

@@ -237,6 +237,12 @@ def design_command(
         "certified_widest_free_ii, certified_full_turn."))] = False,
     min_width: Annotated[float, typer.Option(
         "--min-width", help="With --certify: degrees, the smallest box of the proof.")] = 0.5,
+    wrist: Annotated[bool, typer.Option("--wrist", help=(
+        "With --dim, a wrist family (three inputs, a link's rotation the output): also record each design's "
+        "free_tilt and gci in the file's working mode on --wrist-grid (about a second a design)."))] = False,
+    wrist_grid: Annotated[str | None, typer.Option(
+        "--wrist-grid", help="With --wrist: TILT_STOP:TILT_STEP:AZIMUTH_STEP, degrees (tilt from 0, azimuth -180 "
+        "to 180, torsion 0; default 90:3:10).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the summary as one JSON object.")] = False,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
@@ -246,8 +252,12 @@ def design_command(
 
         if param:
             raise InputError("give either --dim (a family's dimensions) or --param (a joint axis), not both")
+        if wrist_grid is not None and not wrist:
+            raise InputError("--wrist-grid is the grid of --wrist", "wrist_grid")
         return family_design(mech, dim or [], set_, input, scheduler, chunk, out, resume, tol, json_out, progress,
-                             min_width if certify else None)
+                             min_width if certify else None, (wrist_grid or "") if wrist else None)
+    if wrist:
+        raise InputError("--wrist needs a family's dimensions (--dim)", "wrist")
     mechanism = load(mech)
     params = tuple(dz.parse_parameter(p, mechanism) for p in (param or []))
     given = {n: sw.Axis(n, *r) for n, r in _ranges(input, mechanism).items()}
