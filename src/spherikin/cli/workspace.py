@@ -160,7 +160,7 @@ def workspace_command(
     ill-conditioned fractions, its largest singularity-free tilt about home (flagged where the grid's edge bounds
     it) and its global conditioning index. Ctrl-C keeps what was computed; --resume completes it."""
     from ..workspace import run_workspace, summarize_workspace, workspace_spec
-    from .sweep import _progress
+    from ._progress import interrupted, stage_bars
 
     mechanism = load(mech)
     check_tol(tol)
@@ -170,15 +170,12 @@ def workspace_command(
                           torsion=torsion, elevation=_range(elevation, "--elevation"), mode=mode, tol=tol,
                           axis=_numbers(axis, "--axis", 3), method="numeric" if numeric else "auto",
                           condition_limit=condition_limit)
-    with _progress(progress and not json_out) as update:
+    with stage_bars(progress and not json_out) as update:
         try:
             ds = run_workspace(mechanism, spec, out, curves=curves, rows_per_block=chunk, resume=resume,
                                progress=update)
         except KeyboardInterrupt:
-            from ._app import err_console
-
-            err_console.print(f"the results computed so far are in {escape(str(out))} (attribute complete 0); "
-                              "run the same command with --resume to complete it", highlight=False)
+            interrupted(out)
             raise
     summary = summarize_workspace(ds)
     summary["out"] = str(out)

@@ -76,7 +76,10 @@ def write_text(path: str | Path, text: str) -> Path:
     InputError
         ``argument`` "out", where the directory does not exist or the file cannot be written.
     """
-    return write_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8") and None)
+    def write(tmp: Path) -> None:
+        tmp.write_text(text, encoding="utf-8")
+
+    return write_atomically(path, write)
 
 
 def load_data(data: str | Path) -> Any:
