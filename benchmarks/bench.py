@@ -1,4 +1,4 @@
-"""Benchmarks of issue 6: batched analysis, the 5R map, and a per-pose baseline.
+"""Benchmarks: batched analysis, the 5R map, a per-pose baseline, the command line, scaling.
 
 Run: ``python benchmarks/bench.py [--quick]``; writes ``benchmarks/RESULTS.md``.
 

@@ -1,4 +1,4 @@
-"""Design sweeps (issue 6, item 4) on dask.distributed, and resume (issue 8, item 5)."""
+"""Design sweeps on dask.distributed, and resume."""
 
 from __future__ import annotations
 

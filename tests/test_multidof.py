@@ -1,4 +1,4 @@
-"""n-dof singularity analysis (issue 5): statements 1-3 against the rank truth.
+"""n-dof singularity analysis: statements 1-3 against the rank truth.
 
 Mechanisms are built here from their topology; any set of joint axes is a pose, so
 singular poses are constructed geometrically (aligned links) or located with Brent's

@@ -1,4 +1,4 @@
-"""Single-dof relation and singularities (issue 4) against the velocity analysis and the rank truth.
+"""Single-dof relation and singularities against the velocity analysis and the rank truth.
 
 The truth used here is computed in the tests themselves: the null space of the loop
 equations (scipy.linalg.null_space), the output angular velocity of that motion, and

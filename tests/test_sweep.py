@@ -1,4 +1,4 @@
-"""Sweeps and maps (issue 6) and nothing lost on interruption (issue 8, item 5).
+"""Sweeps and maps, and nothing lost on interruption.
 
 Independent truths: the one-pose analyses looped over poses; closed-form dead-centre
 angles of a spherical four-bar from the spherical law of cosines, derived here; the
