@@ -288,3 +288,15 @@ def test_an_unreachable_scheduler_is_refused_before_the_file_is_touched(tmp_path
         sw.run(load_mechanism("four-bar"), sw.spec_from_ranges({"A": (0, 10, 1)}), out, scheduler="tcp://x:1")
     assert out.read_bytes() == b"an earlier file"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.nc"]
+
+
+def test_a_sweep_range_takes_more_steps_than_a_path():
+    from spherikin.cli._app import MAX_PATH_STEPS, MAX_RANGE_STEPS, parse_input_ranges
+    from spherikin.errors import InputError
+
+    mech = load_mechanism("four-bar")
+    item = [f"A=0:360:{360 / (2 * MAX_PATH_STEPS)!r}"]
+    got = parse_input_ranges(item, mech, in_degrees=True, ascending=True, max_steps=MAX_RANGE_STEPS)
+    assert got["A"][1] == 360.0
+    with pytest.raises(InputError, match="more than 10,000,000 steps"):
+        parse_input_ranges(item, mech, in_degrees=True, ascending=True)

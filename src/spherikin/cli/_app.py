@@ -26,9 +26,12 @@ if TYPE_CHECKING:
 
 
 
-#: The most steps of one NAME=START:STOP:STEP range: a sweep's most samples
-#: (:data:`spherikin.sweeps.grid.MAX_SAMPLES`, not imported here: the sweeps are heavy).
+#: The most steps of one NAME=START:STOP:STEP range of a sweep or map: a sweep's most
+#: samples (:data:`spherikin.sweeps.grid.MAX_SAMPLES`, not imported here: the sweeps are
+#: heavy; the grid streams to its file in bounded memory).
 MAX_RANGE_STEPS = 100_000_000
+#: The most steps of a path (`trace`: every pose is kept in memory and written out).
+MAX_PATH_STEPS = 10_000_000
 
 def one_line_paragraphs(text: str) -> str:
     """A docstring as help text: each paragraph's line breaks become spaces.
@@ -502,11 +505,14 @@ def parse_input_ranges(
     option: str = "--input",
     in_degrees: bool = False,
     ascending: bool = False,
+    max_steps: int = MAX_PATH_STEPS,
 ) -> dict[str, tuple[float, float, float]]:
     """Parse ``NAME=START:STOP:STEP`` (degrees) items, checking NAME is an input joint.
 
     Returns radians, or degrees where `in_degrees`. With `ascending`, START <= STOP and
     STEP > 0 are required (grids); otherwise STEP need only lead from START to STOP (paths).
+    A range has at most `max_steps` steps (:data:`MAX_PATH_STEPS` for a path,
+    :data:`MAX_RANGE_STEPS` for a sweep's grid).
 
     Raises
     ------
@@ -535,8 +541,8 @@ def parse_input_ranges(
             raise InputError(f"{option} {item!r}: expected START <= STOP and STEP > 0")
         if step == 0 or (stop - start) * step < 0:
             raise InputError(f"{option} {item!r}: STEP must be non-zero and lead from START to STOP")
-        if abs((stop - start) / step) > MAX_RANGE_STEPS:
-            raise InputError(f"{option} {item!r}: more than {MAX_RANGE_STEPS:,} steps")
+        if abs((stop - start) / step) > max_steps:
+            raise InputError(f"{option} {item!r}: more than {max_steps:,} steps")
         if name in out:
             raise InputError(f"{option} {item!r}: input {name!r} given twice")
         out[name] = (start, stop, step) if in_degrees else (math.radians(start), math.radians(stop), math.radians(step))

@@ -12,6 +12,7 @@ from rich.table import Table
 
 from ..errors import InputError
 from ._app import (
+    MAX_RANGE_STEPS,
     MECH_HELP,
     TRACE_POINT_HELP,
     Lazy,
@@ -38,7 +39,7 @@ _angles = Lazy("spherikin.kinematics.angles")
 
 def _ranges(items: list[str] | None, mech: Mechanism, option: str = "--input") -> dict[str, tuple[float, float, float]]:
     """``NAME=START:STOP:STEP`` (degrees) for input joints, kept in degrees, ascending."""
-    return parse_input_ranges(items, mech, option, in_degrees=True, ascending=True)
+    return parse_input_ranges(items, mech, option, in_degrees=True, ascending=True, max_steps=MAX_RANGE_STEPS)
 
 
 def _held(items: list[str] | None, mech: Mechanism) -> dict[str, float]:
