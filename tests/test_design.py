@@ -148,3 +148,18 @@ def test_parameter_angles_are_bounded():
         parse_parameter("B.polar=1e300:1e300:1", mech)
     assert err.value.argument == "parameters"
     assert parse_parameter("B.polar=10:20:5", mech).axis.start == 10.0
+
+
+def test_an_unreachable_scheduler_leaves_no_design_file(tmp_path, monkeypatch):
+    from spherikin.errors import InputError
+    from spherikin.sweeps import runner
+
+    def unreachable(scheduler):
+        raise InputError("cannot connect", "scheduler", value=scheduler)
+
+    monkeypatch.setattr(runner, "dask_client", unreachable)
+    mech = load_mechanism("four-bar")
+    spec = _spec(mech, step=10.0)
+    with pytest.raises(InputError, match="cannot connect"):
+        dz.run_design(mech, spec, tmp_path / "d.nc", scheduler="tcp://nowhere:1")
+    assert list(tmp_path.iterdir()) == []

@@ -383,12 +383,16 @@ def run_grid(
     todo = [int(i) for i in np.nonzero(~ds["computed"].values.reshape(-1))[0]]
     chunks = [todo[s:s + size] for s in range(0, len(todo), size)]
 
+    # the cluster is reached before any work, so that one that cannot be reached leaves
+    # no file behind (dask_client refuses it)
+    cluster = runner.dask_client(scheduler) if scheduler != "inline" and chunks else None
+
     def compute(ks: Sequence[int]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-        if scheduler == "inline":
+        if cluster is None:
             for k in ks:
                 yield k, evaluate(*args, task(chunks[k]))
         elif ks:
-            yield from _on_cluster(scheduler, evaluate, args, {k: task(chunks[k]) for k in ks})
+            yield from _on_cluster(cluster[0], evaluate, args, {k: task(chunks[k]) for k in ks})
 
     def store(ds: Any, k: int, rows: list[dict[str, Any]]) -> None:
         keep(ds, chunks[k], rows)
@@ -397,18 +401,22 @@ def run_grid(
         ds.attrs["complete"] = int(bool(ds["computed"].values.all()))
         return ds
 
-    return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=int(ds["computed"].size),
-                             progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish,
-                             size=lambda k: len(chunks[k]))
+    try:
+        return runner.run_chunks(ds, out, range(len(chunks)), compute, store, total=int(ds["computed"].size),
+                                 progress=progress, checkpoint_seconds=checkpoint_seconds, finish=finish,
+                                 size=lambda k: len(chunks[k]))
+    finally:
+        if cluster is not None:
+            cluster[1]()
 
 
-def _on_cluster(scheduler: Any, evaluate: Callable[..., list[dict[str, Any]]], args: Sequence[Any],
+def _on_cluster(client: Any, evaluate: Callable[..., list[dict[str, Any]]], args: Sequence[Any],
                 chunks: Mapping[int, Any]) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-    """Evaluate chunks of designs as tasks of a dask.distributed cluster, yielding each
-    chunk's number and rows as it finishes; outstanding tasks are cancelled when closed."""
+    """Evaluate chunks of designs as tasks of the dask.distributed `client`'s cluster,
+    yielding each chunk's number and rows as it finishes; outstanding tasks are cancelled
+    when closed."""
     from distributed import as_completed
 
-    client, close = runner.dask_client(scheduler)
     futures: dict[Any, int] = {}
     try:
         shared = client.scatter(list(args), broadcast=True)
@@ -419,7 +427,6 @@ def _on_cluster(scheduler: Any, evaluate: Callable[..., list[dict[str, Any]]], a
         for f in futures:
             if not f.done():
                 f.cancel()
-        close()
 
 
 def _check(mech: Mechanism, spec: DesignSpec) -> None:
