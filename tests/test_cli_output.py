@@ -28,7 +28,7 @@ from rich.table import Table
 from spherikin import designs as dz
 from spherikin import families
 from spherikin import sweeps as sw
-from spherikin.cli import _app, _output, analyze, main, plot, position, sweep
+from spherikin.cli import _app, _output, _progress, analyze, main, plot, position, sweep
 from spherikin.spec import load_mechanism
 from test_sweep import four_bar_dead_centres
 
@@ -389,7 +389,7 @@ def test_design_progress_counts_designs() -> None:
 def test_the_bars_show_samples_and_poses(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     buf = io.StringIO()
     con = Console(file=buf, force_terminal=True, width=120, color_system=None)
-    monkeypatch.setattr(sweep, "err_console", con)
+    monkeypatch.setattr(_progress, "err_console", con)  # the bars of sweep, map, design
     monkeypatch.setattr(position, "err_console", con)
     assert main(["sweep", "four-bar", "--input", "A=0:360:1", "--out", str(tmp_path / "s.nc"), "--chunk", "100"]) == 0
     assert main(["trace", "four-bar", "--input", "A=0:90:1"]) == 0
