@@ -63,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     Warnings (a :class:`~spherikin.errors.SpecWarning` for a nearly degenerate file, see
     :mod:`spherikin.checks`) go to stderr as ``warning: ...``, each text once per run.
     """
+    main_thread = threading.current_thread() is threading.main_thread()
+    handler = signal.getsignal(signal.SIGINT) if main_thread else None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always", SpecWarning)  # every one reaches the printer, which says it once
@@ -72,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
         _ignore_interrupts()  # a second Ctrl-C now would interrupt the exit itself
         err_console.print("interrupted")
         return 130
+    finally:  # (called in a process that goes on: the caller's Ctrl-C handler back)
+        if main_thread and handler is not None and signal.getsignal(signal.SIGINT) is not handler:
+            signal.signal(signal.SIGINT, handler)
 
 
 def _ignore_interrupts() -> None:
