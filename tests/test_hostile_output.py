@@ -252,6 +252,7 @@ def test_figures_are_identical_byte_for_byte_on_a_rerun(suffix: str, tmp_path: P
 # ---------------------------------------------------------------------- Ctrl-C at the start
 INTERRUPT_DURING_IMPORTS = r"""
 import importlib.abc, os, signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a terminal's Ctrl-C, whatever the suite's state
 
 class Interrupt(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path, target=None):
@@ -274,6 +275,18 @@ def test_ctrl_c_while_the_command_line_is_imported_is_one_line_and_130() -> None
 
 def test_ctrl_c_and_memory_errors_in_a_command_are_one_line(capsys: pytest.CaptureFixture[str],
                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    import signal
+
+
+    # Python's own Ctrl-C handler, as in a fresh process, whatever the suite left behind
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_and_memory_errors(capsys, monkeypatch)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_and_memory_errors(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     import spherikin.spec
 
     for error, status in ((KeyboardInterrupt(), 130), (MemoryError(), 2)):
