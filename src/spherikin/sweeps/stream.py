@@ -341,19 +341,7 @@ class GridFile:
             n = len(next(iter(group.values()))[1]) if group else 0
             nc.createDimension(dim, n if n else None)
             for name, item in group.items():
-                values = np.asarray(item[1])
-                extra = item[2] if len(item) > 2 else {}
-                if values.dtype.kind in "UO":
-                    var = nc.createVariable(name, str, (dim,))
-                    for i, text in enumerate(values):
-                        var[i] = str(text)
-                else:
-                    kind = values.dtype.str.lstrip("<>=|")
-                    var = nc.createVariable(name, kind, (dim,), fill_value=np.nan if values.dtype.kind == "f" else None)
-                    if n:
-                        var[0:n] = values
-                if extra:
-                    var.setncatts(extra)
+                add_vector(nc, name, dim, item[1], item[2] if len(item) > 2 else {})
         nc.setncatts(attrs)
 
     def close(self, complete: bool | None = None, attrs: dict[str, Any] | None = None) -> None:
@@ -382,6 +370,23 @@ class GridFile:
             self.nc = None
             if os.path.exists(self.part):
                 os.remove(self.part)
+
+
+def add_vector(nc: Any, name: str, dim: str, values: Any, attrs: dict[str, Any]) -> None:
+    """Add a one-dimensional variable along `dim` to the open NetCDF file `nc`: strings as
+    variable-length strings, numbers in their own type (floats with a NaN fill)."""
+    values = np.asarray(values)
+    if values.dtype.kind in "UO":
+        var = nc.createVariable(name, str, (dim,))
+        for i, text in enumerate(values):
+            var[i] = str(text)
+    else:
+        kind = values.dtype.str.lstrip("<>=|")
+        var = nc.createVariable(name, kind, (dim,), fill_value=np.nan if values.dtype.kind == "f" else None)
+        if len(values):
+            var[0:len(values)] = values
+    if attrs:
+        var.setncatts(attrs)
 
 
 class _WriteFailure:
@@ -451,4 +456,4 @@ def _remove_stale_parts(path: str) -> None:
             pass
 
 
-__all__ = ["GridFile", "OutLock", "WriteError", "finished", "write_error"]
+__all__ = ["GridFile", "OutLock", "WriteError", "add_vector", "finished", "write_error"]

@@ -44,7 +44,7 @@ from ..errors import InputError
 from ..model import Mechanism
 from ..sweeps.dataset import Layout, Variable
 from ..sweeps.grid import Axis
-from ..sweeps.stream import GridFile, OutLock
+from ..sweeps.stream import GridFile, OutLock, add_vector
 from .curves import (
     Curve,
     Seed,
@@ -152,18 +152,7 @@ class WorkspaceFile(GridFile):
                 n = len(next(iter(group.values()))[0]) if group else 0
                 nc.createDimension(dim, n if n else None)
             for name, (values, extra) in group.items():
-                values = np.asarray(values)
-                if values.dtype.kind in "UO":
-                    var = nc.createVariable(name, str, (dim,))
-                    for i, text in enumerate(values):
-                        var[i] = str(text)
-                else:
-                    kind = values.dtype.str.lstrip("<>=|")
-                    var = nc.createVariable(name, kind, (dim,), fill_value=np.nan if values.dtype.kind == "f" else None)
-                    if len(values):
-                        var[0:len(values)] = values
-                if extra:
-                    var.setncatts(extra)
+                add_vector(nc, name, dim, values, extra)
         nc.setncatts(attrs)
         self.close()
 
