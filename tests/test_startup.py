@@ -39,3 +39,10 @@ def test_help_imports_no_numerical_module(argv: list[str]) -> None:
 def test_a_command_that_computes_does_import_them() -> None:
     # the check above can fail: a real analysis loads numpy
     assert "numpy" in _loaded_after(["analyze", "four-bar", "--json"])
+
+
+@pytest.mark.parametrize("argv", [["analyze", "four-bar", "--json"], ["analyze", "four-bar", "-i", "A=10"], ["analyze", "3-rrr"]])
+def test_one_pose_analysis_does_not_load_the_compiled_kernels(argv: list[str]) -> None:
+    # one pose per process: the NumPy reference, not numba's start-up (about 0.4 s)
+    assert "numba" not in _loaded_after(argv)
+    assert "numba" in _loaded_after([*argv, "--engine", "compiled"])

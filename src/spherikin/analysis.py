@@ -29,8 +29,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .backends import single as single_pose
-from .backends import single_solve
 from .backends.plan import SubPlan, analysis_plan
 from .backends.reference import (
     RELATION_POLES,
@@ -207,9 +205,23 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     check_arguments(mech, tol)  # the public boundary: a Mechanism, a positive tol
     if engine not in ("auto", "compiled", "numpy"):
         raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
-    if engine != "numpy" and single_pose.available():
+    if engine != "numpy" and _compiled_available():
         return _analyze_compiled(mech, axes, tol)
     return _analyze_reference(mech, axes, tol)
+
+
+def _compiled_available() -> bool:
+    """Whether numba is installed, without importing it (the compiled kernels import it
+    on their first use: a process that analyses with ``engine="numpy"`` never does)."""
+    global _HAVE_COMPILED
+    if _HAVE_COMPILED is None:
+        import importlib.util
+
+        _HAVE_COMPILED = importlib.util.find_spec("numba") is not None
+    return _HAVE_COMPILED
+
+
+_HAVE_COMPILED: bool | None = None
 
 
 def _analyze_reference(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
@@ -245,6 +257,8 @@ def _analyze_reference(mech: Mechanism, axes: FloatArray | None, tol: float) -> 
 
 def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
     """analyze_pose by the compiled kernels of :mod:`spherikin.backends.single`."""
+    from .backends import single as single_pose
+
     sp = single_pose.single_plan(mech)
     plan = sp.plan
     if axes is None:
@@ -297,9 +311,10 @@ def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: floa
                        v: list[float] | None = None) -> SingleDofResult:
     """The SingleDofResult of a kernel's result vector (`v`: it as a list, where the caller has it)."""
     v = res.tolist() if v is None else v
+    from .backends import single as o
+
     sub = tables.sub
     poles = {name: None if math.isnan(v[3 * t]) else res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
-    o = single_pose
     return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,
                           sub.same_reference, v[o.UNDETERMINED] == 1.0, poles,
                           (v[o.RATIO], v[o.RATIO_POLES], v[o.RATIO_VELOCITY], v[o.COEF_A], v[o.COEF_B]), tol)
@@ -313,7 +328,8 @@ def _sub_analysis(mech: Mechanism, axes: FloatArray, sub: SubPlan, tol: float) -
     return k, instant_poles(mech, axes, sub.locked, geometric=geometric, velocity=va)
 
 
-def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: float = TOL) -> PoseAnalysis:
+def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: float = TOL,
+            engine: str = "auto") -> PoseAnalysis:
     """Analyse a mechanism at its file's pose, or with inputs turned from it.
 
     Parameters
@@ -324,6 +340,10 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
         on the assembly branch continuous with the file's pose (:func:`spherikin.solve_pose`).
     tol : float
         Tolerance of the singularity conditions.
+    engine : {"auto", "compiled", "numpy"}
+        As for :func:`analyze_pose`; ``"numpy"`` also solves the inputs without the
+        compiled closed form, so that numba is never imported (``spherikin analyze``: one
+        pose per process, where loading the compiled kernels costs more than the analysis).
 
     Returns
     -------
@@ -346,14 +366,19 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
     'none'
     """
     check_arguments(mech, tol)
+    if engine not in ("auto", "compiled", "numpy"):
+        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
     axes = None
     if inputs:
         # a single dyad's path proved inside gives the closed form at once; the continuation
         # otherwise (and its errors)
-        axes = single_solve.solve(mech, inputs)
+        if engine != "numpy" and _compiled_available():
+            from .backends import single_solve
+
+            axes = single_solve.solve(mech, inputs)
         if axes is None:
             axes = solve_inputs(mech, inputs)
-    return analyze_pose(mech, axes, tol)
+    return analyze_pose(mech, axes, tol, engine=engine)
 
 
 # ---------------------------------------------------------------------- typed results
@@ -450,7 +475,9 @@ def analyze_single_dof(mech: Mechanism, axes: FloatArray | None = None, input_jo
     check_arguments(mech, tol, input_joint, locked)
     axes = mech.axes if axes is None else check_poses(mech, axes)
     input_joint = input_joint or mech.inputs[0]
-    if single_pose.available() and axes.shape == (len(mech.joints), 3) and input_joint in mech.joint_index:
+    if _compiled_available() and axes.shape == (len(mech.joints), 3) and input_joint in mech.joint_index:
+        from .backends import single as single_pose
+
         tables = single_pose.single_dof_tables(mech, _sub_of(mech, input_joint, tuple(locked)))
         out = single_pose.run(tables, np.array(axes, dtype=float, order="C"), tol)[5]
         if not out[single_pose.FALLBACK]:  # NaN axes give NaN results and fall back too

@@ -65,12 +65,15 @@ def analyze_command(
     input_absolute: Annotated[list[str] | None, typer.Option("--input-absolute", help=INPUT_ABSOLUTE_HELP)] = None,
     tol: Annotated[float, typer.Option(help="Tolerance of the singularity conditions.")] = 1e-9,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object instead of tables.")] = False,
+    engine: Annotated[str, typer.Option(help=(
+        "numpy: the NumPy reference (one pose: faster than loading the compiled kernels); "
+        "compiled: the compiled kernels, as spherikin.analyze. The results agree to rounding."))] = "numpy",
 ) -> None:
     """Instant poles, input-output relation and singularity of a mechanism at a pose."""
     mechanism = load(mech)
     values = parse_input_values(with_absolute(input, input_absolute), mechanism)
     check_tol(tol)
-    result = _analysis.analyze(mechanism, values, tol=tol)
+    result = _analysis.analyze(mechanism, values, tol=tol, engine=engine)
     data = result.as_dict()
     if json_out:
         print_json(data)
