@@ -173,7 +173,7 @@ def design(mech: Mechanism | str, parameters: Mapping[str, Sequence[float]] | No
            step: float | None = None, out: str | os.PathLike[str] | None = None, scheduler: Any = "inline",
            chunk: int = 8, resume: bool = False, progress: Callable[[int, int], None] | None = None,
            dims: Mapping[str, Sequence[float]] | None = None, fixed: Mapping[str, float] | None = None,
-           certify: float | None = None) -> Any:
+           certify: float | None = None, wrist: bool = False, wrist_grid: Sequence[float] | None = None) -> Any:
     """A design grid: for every combination of joint-axis angles (or of a family's
     dimensions), the singularity-free range of each input (dask.distributed where a
     scheduler is given).
@@ -210,16 +210,38 @@ def design(mech: Mechanism | str, parameters: Mapping[str, Sequence[float]] | No
         Also prove each design's widest type II-free interval (``certified_widest_free_ii``,
         ``certified_full_turn``; :func:`spherikin.certify`), boxes down to this width
         (radians, degrees with `degrees`).
+    wrist : bool
+        With a wrist family (three inputs, a link's rotation the output: ``"3-rrr"``,
+        ``"3-rrp"``), also record each design's ``free_tilt`` (the largest singularity-free
+        tilt about home, degrees), ``free_tilt_lower_bound`` and ``gci`` (the global
+        conditioning index) in the file's working mode, on the workspace grid `wrist_grid`
+        (``spherikin design --wrist``).
+    wrist_grid : (tilt stop, tilt step, azimuth step), optional
+        With `wrist`: the workspace grid of each design (tilt from 0, azimuth from -180 to
+        180 degrees, torsion 0), radians (degrees with `degrees`); default 90, 3 and 10
+        degrees (``--wrist-grid``).
 
     Returns
     -------
     xarray.Dataset
+
+    Raises
+    ------
+    InputError
+        ``"wrist"`` without `dims` or for a family that is not a wrist; ``"wrist_grid"``
+        without `wrist`, or not three angles (a tilt stop in (0, 180] degrees, positive
+        steps).
     """
     check_tol(tol)
     width = None if certify is None else _angle(certify, degrees)
+    if wrist_grid is not None and not wrist:
+        raise InputError("a wrist grid is that of wrist=True", "wrist_grid", value=wrist_grid)
     if dims is not None:
+        grid = _wrist_grid(wrist_grid, degrees) if wrist else None
         return _family_design(mech, dims, fixed, inputs, degrees, tol, step, out, scheduler, chunk, resume, progress,
-                              width)
+                              width, grid)
+    if wrist:
+        raise InputError("wrist measures are recorded over a family's dimensions: give dims", "wrist")
     if not isinstance(mech, Mechanism) or parameters is None:
         raise InputError("expected a Mechanism and parameters, or a family name and dims", "parameters")
     params = tuple(parse_parameter(f"{name}={a!r}:{b!r}:{c!r}", mech)
@@ -234,6 +256,22 @@ def _angle(value: float, degrees: bool) -> float:
     return float(value) if degrees else math.degrees(float(value))
 
 
+def _wrist_grid(grid: Sequence[float] | None, degrees: bool) -> tuple[float, float, float]:
+    """The wrist grid in degrees (:func:`spherikin.design_range.wrist_grid` checks it)."""
+    from .design_range import wrist_grid
+
+    if grid is None:
+        return wrist_grid(None)
+    if isinstance(grid, str) or not isinstance(grid, Sequence) or len(grid) != 3:
+        raise InputError("expected (tilt stop, tilt step, azimuth step)", "wrist_grid", value=grid)
+    try:
+        values = [_angle(v, degrees) for v in grid]
+    except (TypeError, ValueError):
+        raise InputError("expected (tilt stop, tilt step, azimuth step) as numbers", "wrist_grid",
+                         value=grid) from None
+    return wrist_grid(values)
+
+
 def _fixed_texts(fixed: Mapping[str, float] | None, degrees: bool) -> list[str]:
     from .design_dims import SIGNS
 
@@ -244,7 +282,7 @@ def _fixed_texts(fixed: Mapping[str, float] | None, degrees: bool) -> list[str]:
 def _family_design(family: Any, dims: Mapping[str, Sequence[float]], fixed: Mapping[str, float] | None,
                    inputs: Mapping[str, Sequence[float]] | None, degrees: bool, tol: float, step: float | None,
                    out: Any, scheduler: Any, chunk: int, resume: bool, progress: Any,
-                   certify: float | None = None) -> Any:
+                   certify: float | None = None, wrist: tuple[float, float, float] | None = None) -> Any:
     from .design_dims import family_spec, run_family_design
 
     texts = [f"{k}={_angle(a, degrees)!r}:{_angle(b, degrees)!r}:{_angle(c, degrees)!r}"
@@ -252,7 +290,7 @@ def _family_design(family: Any, dims: Mapping[str, Sequence[float]], fixed: Mapp
     ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
     step_deg = 2.0 if step is None else _angle(step, degrees)
     spec, mech = family_spec(str(family), texts, _fixed_texts(fixed, degrees), ranges, tol, step_deg,  # type: ignore[arg-type]
-                             certify=certify)
+                             certify=certify, wrist=wrist)
     return run_family_design(spec, mech, out, scheduler=scheduler, chunk=chunk, resume=resume, progress=progress)
 
 
@@ -261,7 +299,8 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
              inputs: Mapping[str, Sequence[float]] | None = None, degrees: bool = False, tol: float = TOL,
              seed: int = 0, maxiter: int = 30, popsize: int = 8, scheduler: Any = "inline", chunk: int = 4,
              out: str | os.PathLike[str] | None = None, history: str | os.PathLike[str] | None = None,
-             progress: Callable[[int, float], None] | None = None, certify: float | None = None) -> Any:
+             progress: Callable[[int, float], None] | None = None, certify: float | None = None,
+             wrist_grid: Sequence[float] | None = None) -> Any:
     """Optimise a family's dimensions by differential evolution (:mod:`spherikin.design_opt`).
 
     Parameters
@@ -271,7 +310,13 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
     dims : mapping of str to (lo, hi)
         The dimensions varied and their bounds.
     objective : str
-        ``"widest_free_ii"``, ``"widest_free"`` or ``"min_transmission"`` (maximised).
+        What is maximised (``spherikin optimize --objective``): ``"widest_free_ii"``,
+        ``"widest_free"`` (the widest type II-free or singularity-free interval of the swept
+        range, degrees), ``"min_transmission"`` (the smallest transmission margin, degrees),
+        ``"conditioning"`` (1 / the condition number at the file pose), or for a wrist
+        family (``"3-rrr"``, ``"3-rrp"``) ``"free_tilt"`` (the largest singularity-free
+        tilt about home, degrees) and ``"gci"`` (the global conditioning index), both in the
+        file's working mode on the workspace grid `wrist_grid`.
     constraints : sequence of str
         ``"full_turn"``.
     fixed, inputs, degrees, tol
@@ -286,11 +331,21 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
     certify : float, optional
         Prove the best design's widest type II-free intervals (``summary()["certified"]``),
         boxes down to this width (radians, degrees with `degrees`).
+    wrist_grid : (tilt stop, tilt step, azimuth step), optional
+        With the objective ``"free_tilt"`` or ``"gci"``: the workspace grid of each design
+        (tilt from 0, azimuth from -180 to 180 degrees, torsion 0), radians (degrees with
+        `degrees`); default 90, 3 and 10 degrees (``--wrist-grid``).
 
     Returns
     -------
     spherikin.design_opt.Result
         ``best`` (dimension -> degrees, as in files), ``summary()``, every design evaluated.
+
+    Raises
+    ------
+    InputError
+        ``"objective"``: not one of those above, or a wrist's objective for a family that
+        is not a wrist; ``"wrist_grid"`` with another objective, or not three angles.
     """
     from pathlib import Path
 
@@ -300,7 +355,9 @@ def optimize(family: str, dims: Mapping[str, Sequence[float]], *, objective: str
     check_tol(tol)
     texts = [f"{k}={_angle(a, degrees)!r}:{_angle(b, degrees)!r}" for k, (a, b) in dims.items()]
     ranges = {n: tuple(r) for n, r in _degrees(inputs or {}, degrees, "inputs").items()}
-    prob = problem(family, texts, _fixed_texts(fixed, degrees), objective, constraints, ranges, tol)  # type: ignore[arg-type]
+    grid = None if wrist_grid is None else _wrist_grid(wrist_grid, degrees)
+    prob = problem(family, texts, _fixed_texts(fixed, degrees), objective, constraints, ranges, tol,  # type: ignore[arg-type]
+                   grid)
     result = run_optimize(prob, seed=seed, maxiter=maxiter, popsize=popsize, scheduler=scheduler, chunk=chunk,
                           progress=progress, certify=None if certify is None else _angle(certify, degrees))
     if out is not None:

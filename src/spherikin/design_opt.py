@@ -113,8 +113,8 @@ def problem(family: str, dims: Sequence[str] | Mapping[str, Sequence[float]], fi
     ------
     InputError
         Arguments ``"dim"``, ``"set"``, ``"objective"``, ``"constraint"``, ``"inputs"``,
-        ``"wrist_grid"``; ``"objective"`` for ``free_tilt`` or ``gci`` of a family that is
-        not a wrist.
+        ``"wrist_grid"`` (also given with another objective); ``"objective"`` for
+        ``free_tilt`` or ``gci`` of a family that is not a wrist.
     """
     if objective not in OBJECTIVES:
         raise InputError(f"expected one of {', '.join(OBJECTIVES)}", "objective", value=objective)
@@ -128,6 +128,9 @@ def problem(family: str, dims: Sequence[str] | Mapping[str, Sequence[float]], fi
     bounds = [dd.parse_dim(fam, t, bounds=True) for t in texts]
     # a grid of the two ends of each bound: family_spec checks the names and finds a mechanism
     grid = [f"{n}={lo}:{hi}:{hi - lo}" for n, lo, hi in bounds]  # type: ignore[misc]
+    if wrist_grid is not None and objective not in WRIST_OBJECTIVES:
+        raise InputError(f"a wrist grid is that of the objectives {' and '.join(WRIST_OBJECTIVES)}, not of "
+                         f"{objective}", "wrist_grid", value=wrist_grid)
     wrist = wrist_grid_of(wrist_grid) if objective in WRIST_OBJECTIVES else None
     spec, mech = dd.family_spec(fam, grid, fixed, inputs, tol)
     if wrist is not None:

@@ -136,8 +136,6 @@ def optimize_command(
     if out.exists() and not force:
         raise InputError(f"--out {str(out)!r}: the file exists; give --force to overwrite it")
     check_tol(tol)
-    if wrist_grid_ is not None and objective not in do.WRIST_OBJECTIVES:
-        raise InputError("--wrist-grid is the grid of --objective free_tilt or gci", "wrist_grid")
     problem = do.problem(family, dim or [], set_, objective, constraint or [], _input_ranges(input), tol,
                          wrist_grid_)
     if scheduler != "inline":

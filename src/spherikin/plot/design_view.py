@@ -14,10 +14,15 @@ turns ringed (outlined, dashed, on a grid of more than :data:`RING_LIMIT` design
 four-bar's heatmaps the borders between its Grashof classes (``grashof_class``) are
 drawn along the cells' edges, each class named where it has room.
 
-Where two objectives are recorded (``min_transmission`` and ``widest_free_ii`` or
-``widest_free``), the last panels are their Pareto fronts (:func:`pareto_front`), one per
-widest interval recorded, against ``min_transmission``: every valid design a point,
-coloured by its Grashof class, the designs no other beats in both joined by a step line.
+A wrist's design (``--wrist``) adds ``free_tilt`` and ``gci``, one panel each; the
+designs whose ``free_tilt`` is a lower bound (the wrist grid's tilt stop:
+``free_tilt_lower_bound``) are marked with a triangle.
+
+Where two objectives are recorded (:data:`spherikin.plot.pareto.PAIRS`: ``widest_free_ii``
+or ``widest_free`` and ``min_transmission``; ``free_tilt`` and ``gci``), the last panels are
+their Pareto fronts (:func:`~spherikin.plot.pareto.pareto_front`), one per pair: every
+valid design a point, coloured by its Grashof class, the designs no other beats in both
+joined by a step line.
 """
 
 from __future__ import annotations
@@ -37,15 +42,13 @@ from matplotlib.ticker import MaxNLocator
 
 from ..errors import InputError
 from ._mpl import new_figure
+from .pareto import CLASS_COLORS, pairs, pareto_data, pareto_front, pareto_panel, unswept_inputs
 
 INVALID_GREY = "#bdbdbd"
 #: Full turns are ringed on grids of at most this many designs, outlined on larger ones.
 RING_LIMIT = 200
 #: On grids of at most this many designs every class is named (in its deepest cell).
 LABEL_ALL = 36
-#: The Grashof classes' colours on the Pareto panel.
-CLASS_COLORS = {"crank-rocker": "#1f77b4", "double-crank": "#2ca02c", "double-rocker": "#d62728",
-                "rocker-crank": "#9467bd", "triple-rocker": "#ff7f0e", "change point": "#000000"}
 #: Quantities drawn, in order: the variable's name (``{X}``: a swept input), the panel's title.
 QUANTITIES = (
     ("widest_free", "widest singularity-free interval of {X}"),
@@ -58,7 +61,11 @@ QUANTITIES = (
     # over the designs only (no input): drawn once
     ("min_transmission", "smallest transmission margin (distance from a dead centre)"),
     ("inverse_condition", "1 / condition number at the file pose"),
+    ("free_tilt", "largest singularity-free tilt about home (a wrist)"),
+    ("gci", "global conditioning index (a wrist)"),
 )
+#: The quantities without units (the others are degrees or counts).
+UNITLESS = ("inverse_condition", "gci")
 RANGE_PREFIXES = ("widest_free", "free_range", "certified_widest")
 
 
@@ -110,16 +117,20 @@ class Panel:
 
     @property
     def units(self) -> str:
-        return "" if self.var == "inverse_condition" else "°"
+        return "" if self.var in UNITLESS else "°"
 
 
 def panels(ds: Any) -> list[Panel]:
     """Each recorded quantity of each input with a finite value, in the order of :data:`QUANTITIES`
-    per input. A variable over the parameters and ``input`` gives one panel per input."""
+    per input. A variable over the parameters and ``input`` gives one panel per input; an
+    input swept over a range of no width has none."""
     params = parameters(ds)
     out: list[Panel] = []
     inputs = _inputs(ds)
+    unswept = unswept_inputs(ds)
     for x in [*inputs, ""]:
+        if x in unswept:  # a range of no width: its intervals are 0
+            continue
         for pattern, title in QUANTITIES:
             once = "{X}" not in pattern and "{X}" not in title
             if once != (x == ""):
@@ -187,7 +198,7 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
     if not found:
         raise InputError("the design dataset holds no computed value to draw (no free range, widest interval "
                          "or singular count)")
-    fronts = [f for f in (_pareto_data(ds, w) for w in ("widest_free_ii", "widest_free")) if f is not None]
+    fronts = [f for f in (pareto_data(ds, x, y, tuple(params)) for x, y in pairs(ds)) if f is not None]
     coords = [np.asarray(ds[p].values, dtype=float) for p in params]
     shape = tuple(len(c) for c in coords)
     valid = _mask(ds, "valid", shape, params)
@@ -214,7 +225,7 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
                             wspace=0.45 if len(params) == 2 else 0.28)
     full_any = False
     classes = _classes(ds, params) if len(params) == 2 else None
-    borders_any = False
+    borders_any = bounded_any = False
     for k, group in enumerate(groups):
         ax = fig.add_subplot(grid[k // ncols, k % ncols])
         if len(params) == 2:
@@ -251,9 +262,11 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
             title = "\n".join(textwrap.wrap(one, 52 if ncols <= 2 else 40))
             if bests:
                 title += "\nlargest " + ", ".join(bests)
+        if group[0].var == "free_tilt":
+            bounded_any |= _lower_bounds(ax, ds, params, coords, valid & computed, group[0].values)
         ax.set_title(title, fontsize=9)
     for k, front in enumerate(fronts, start=len(groups)):
-        _pareto_panel(fig.add_subplot(grid[k // ncols, k % ncols]), *front)
+        pareto_panel(fig.add_subplot(grid[k // ncols, k % ncols]), front)
     handles: list[Any] = []
     if len(params) == 1 and len(inputs) > 1:
         for j, x in enumerate(inputs):
@@ -271,6 +284,9 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
                                   label="a full turn" if "full_turn" in ds else "a full turn, no singularity"))
     if borders_any:
         handles.append(Line2D([], [], color="black", lw=2.0, label="Grashof class border"))
+    if bounded_any:
+        handles.append(Line2D([], [], ls="", marker="^", ms=5, mfc="white", mec="black", mew=0.8,
+                              label="free tilt: the wrist grid's stop (a lower bound)"))
     if (computed & ~valid).any():
         handles.append(Patch(color=INVALID_GREY, label="not a valid mechanism"))
     if (~computed).any():
@@ -279,6 +295,22 @@ def design_figure(ds: Any, fig: Figure | None = None) -> Figure:
         fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False, fontsize=8.5,
                    bbox_to_anchor=(0.5, 0.1 / height))
     return fig
+
+
+def _lower_bounds(ax: Any, ds: Any, params: list[str], coords: list[np.ndarray], ok: np.ndarray,
+                  values: np.ndarray) -> bool:
+    """Mark the designs whose ``free_tilt`` is a lower bound (``free_tilt_lower_bound``:
+    nothing bounds it within the wrist grid); False where there is none."""
+    if "free_tilt_lower_bound" not in ds.data_vars:
+        return False
+    lb = np.asarray(ds["free_tilt_lower_bound"].transpose(*params).values, bool) & ok & np.isfinite(values)
+    if not lb.any():
+        return False
+    idx = np.nonzero(lb)
+    x = coords[0][idx[0]]
+    y = coords[1][idx[1]] if len(params) == 2 else values[idx]
+    ax.plot(x, y, ls="", marker="^", ms=5, mfc="white", mec="black", mew=0.8, zorder=4.5, label="lower bound")
+    return True
 
 
 def _full_turns(ds: Any, panel: Panel, params: list[str], computed: np.ndarray) -> np.ndarray | None:
@@ -422,77 +454,6 @@ def _class_borders(ax: Any, coords: list[np.ndarray], classes: np.ndarray) -> bo
     return bool(segments)
 
 
-def pareto_front(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Which points no other beats in both (both maximised): True where no point has
-    ``a' >= a`` and ``b' >= b`` with one of them strictly; NaN points are never on it.
-
-    Sorted by `a` descending (ties by `b` descending), a point is on the front where its
-    `b` exceeds every `b` before it."""
-    a = np.asarray(a, float).ravel()
-    b = np.asarray(b, float).ravel()
-    ok = np.isfinite(a) & np.isfinite(b)
-    out = np.zeros(a.shape, bool)
-    idx = np.nonzero(ok)[0]
-    order = idx[np.lexsort((-b[idx], -a[idx]))]
-    top = -np.inf
-    for k in order:
-        if b[k] > top:
-            out[k] = True
-            top = b[k]
-    return out
-
-
-def _pareto_data(ds: Any, widest: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, str] | None:
-    """The two objectives of each valid design (`widest`, the smallest over the inputs;
-    ``min_transmission``), its Grashof class, flattened, and the x-axis's label; None where
-    either objective is not recorded."""
-    if widest not in ds.data_vars or "min_transmission" not in ds.data_vars:
-        return None
-    w = ds[widest]
-    if "input" in w.dims:
-        w = w.min("input", skipna=False)
-    a = np.asarray(w.values, float).ravel()
-    b = np.asarray(ds["min_transmission"].transpose(*w.dims).values, float).ravel()
-    ok = np.ones(a.shape, bool)
-    for var in ("valid", "computed"):
-        if var in ds.data_vars:
-            ok &= np.asarray(ds[var].transpose(*w.dims).values, bool).ravel()
-    if not (ok & np.isfinite(a) & np.isfinite(b)).any():
-        return None
-    cls = (np.asarray(ds["grashof_class"].transpose(*w.dims).values).astype(str).ravel()
-           if "grashof_class" in ds.data_vars else np.full(a.shape, ""))
-    a, b = np.where(ok, a, np.nan), np.where(ok, b, np.nan)
-    inputs = [str(v) for v in ds["input"].values] if "input" in ds.coords else []
-    what = "type II-free" if widest == "widest_free_ii" else "singularity-free"
-    label = f"widest {what} interval of " + (inputs[0] if len(inputs) == 1 else "the inputs (smallest)")
-    return a, b, cls, label
-
-
-def _pareto_panel(ax: Any, a: np.ndarray, b: np.ndarray, cls: np.ndarray, label: str) -> None:
-    """The Pareto front of the two objectives (see the module)."""
-    ok = np.isfinite(a) & np.isfinite(b)
-    names = sorted(set(cls[ok].tolist()))
-    for name in names:
-        m = ok & (cls == name)
-        ax.scatter(a[m], b[m], s=12, color=CLASS_COLORS.get(name, "#7f7f7f"), alpha=0.55, lw=0,
-                   label=name or "designs", zorder=2)
-    front = pareto_front(a, b)
-    order = np.argsort(a[front])
-    fa, fb = a[front][order], b[front][order]
-    ax.step(fa, fb, where="pre", color="crimson", lw=1.4, zorder=3)
-    ax.scatter(fa, fb, s=26, facecolors="none", edgecolors="crimson", lw=1.2, zorder=4,
-               label=f"Pareto front ({len(fa)})")
-    ax.set_xlabel(f"{label} (degrees)", fontsize=9)
-    ax.set_ylabel("min transmission (degrees)", fontsize=9)
-    title = "Pareto front: the designs no other beats in both"
-    if len(fa) == 1:
-        title += f"\none design is best in both: {fa[0]:.4g}°, {fb[0]:.4g}°"
-    ax.set_title(title, fontsize=9)
-    ax.grid(True, color="#eeeeee")
-    ax.tick_params(labelsize=8)
-    ax.legend(fontsize=7, loc="best", framealpha=0.85)
-
-
 def _edges(c: np.ndarray) -> np.ndarray:
     """The cell edges of centres `c` (as pcolormesh's "nearest" shading draws them)."""
     if len(c) == 1:
@@ -541,3 +502,7 @@ def _shade(ax: Any, x: np.ndarray, valid: np.ndarray, computed: np.ndarray) -> N
                      (~computed, {"facecolor": "white", "edgecolor": "#777777", "hatch": "///", "lw": 0})):
         for k in np.nonzero(mask)[0]:
             ax.axvspan(x[k] - step, x[k] + step, zorder=0, **kw)
+
+
+__all__ = ["CLASS_COLORS", "CURVE_STYLES", "QUANTITIES", "Panel", "design_figure", "is_design", "panels",
+           "parameters", "pareto_front"]
