@@ -117,14 +117,140 @@ class Dual:
         return bool(self.v < other)
 
 
+class Jet:
+    """Second-order Taylor forms over Arb balls (a box X with centre c, shared ``d = X - c``).
+
+    ``v`` encloses the values over X, ``g`` the gradient over X, ``h`` the Hessian over X
+    (the upper triangle, row by row), ``c`` the value at c and ``gc`` the gradient at c.
+    :meth:`tight` intersects the gradient with its mean-value form ``gc + h d`` and the
+    value with Taylor's form with the Lagrange remainder, ``c + gc . d + d^T h d / 2``
+    (valid for twice differentiable steps: here products, sums and sines). The remainder
+    is second order in the box's width, so long chains stay tight where
+    :class:`Dual`'s first-order form wraps.
+
+    Parameters
+    ----------
+    v, g, h, c, gc : flint.arb and lists of them
+    d : list of flint.arb
+        X minus its centre (shared).
+    """
+
+    __slots__ = ("c", "d", "g", "gc", "h", "v")
+
+    def __init__(self, v: Ball, g: list[Ball], h: list[Ball], c: Ball, gc: list[Ball], d: list[Ball]) -> None:
+        self.v, self.g, self.h, self.c, self.gc, self.d = v, g, h, c, gc, d
+
+    @staticmethod
+    def variables(box: list[Ball], centre: list[Ball]) -> list[Jet]:
+        """Independent variables over `box` (balls), about `centre` (balls in them)."""
+        n = len(box)
+        d = [b - m for b, m in zip(box, centre)]
+        zero = 0 * box[0] if n else 0
+        one = zero + 1
+        hz = [zero] * (n * (n + 1) // 2)
+        return [Jet(b, [one if i == k else zero for i in range(n)], hz, m, [one if i == k else zero for i in range(n)], d)
+                for k, (b, m) in enumerate(zip(box, centre))]
+
+    def tight(self) -> Jet:
+        d, h, n = self.d, self.h, len(self.d)
+        g = list(self.g)
+        k = 0
+        rows: list[list[Ball]] = [[] for _ in range(n)]
+        for i in range(n):
+            for j in range(i, n):
+                rows[i].append(h[k])
+                k += 1
+        full = [[rows[min(i, j)][abs(j - i)] for j in range(n)] for i in range(n)]
+        for i in range(n):
+            mv = self.gc[i]
+            for j in range(n):
+                mv = mv + full[i][j] * d[j]
+            g[i] = g[i].intersection(mv)
+        t = self.c
+        k = 0
+        for i in range(n):
+            t = t + self.gc[i] * d[i]
+        for i in range(n):
+            for j in range(i, n):
+                if i == j:
+                    sq = d[i].abs_upper()
+                    t = t + h[k] * (sq * sq).union(0) / 2
+                else:
+                    t = t + h[k] * (d[i] * d[j])
+                k += 1
+        return Jet(self.v.intersection(t), g, h, self.c, self.gc, d)
+
+    def _lin(self, a: Any, b: Any) -> Jet:
+        """a self + b (a and b numbers or balls)."""
+        return Jet(a * self.v + b, [a * x for x in self.g], [a * x for x in self.h], a * self.c + b,
+                   [a * x for x in self.gc], self.d)
+
+    def __add__(self, other: Any) -> Jet:
+        if type(other) is Jet:
+            return Jet(self.v + other.v, [a + b for a, b in zip(self.g, other.g)],
+                       [a + b for a, b in zip(self.h, other.h)], self.c + other.c,
+                       [a + b for a, b in zip(self.gc, other.gc)], self.d)
+        return Jet(self.v + other, self.g, self.h, self.c + other, self.gc, self.d)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Jet:
+        return self._lin(-1, 0)
+
+    def __sub__(self, other: Any) -> Jet:
+        return self + (-other)
+
+    def __rsub__(self, other: Any) -> Jet:
+        return self._lin(-1, other)
+
+    def __mul__(self, other: Any) -> Jet:
+        if type(other) is not Jet:
+            return self._lin(other, 0)
+        n = len(self.g)
+        u, w = self, other
+        h = []
+        k = 0
+        for i in range(n):
+            for j in range(i, n):
+                h.append(u.h[k] * w.v + u.g[i] * w.g[j] + u.g[j] * w.g[i] + u.v * w.h[k])
+                k += 1
+        return Jet(u.v * w.v, [a * w.v + u.v * b for a, b in zip(u.g, w.g)], h, u.c * w.c,
+                   [a * w.c + u.c * b for a, b in zip(u.gc, w.gc)], self.d)
+
+    __rmul__ = __mul__
+
+    def _unary(self, f0: Ball, f1: Ball, f2: Ball, c0: Ball, c1: Ball) -> Jet:
+        """f(self) from f, f', f'' over the box (f0, f1, f2) and f, f' at the centre."""
+        n = len(self.g)
+        h = []
+        k = 0
+        for i in range(n):
+            for j in range(i, n):
+                h.append(f1 * self.h[k] + f2 * self.g[i] * self.g[j])
+                k += 1
+        return Jet(f0, [f1 * a for a in self.g], h, c0, [c1 * a for a in self.gc], self.d)
+
+    def sin_cos(self) -> tuple[Jet, Jet]:
+        """(sin, cos) of the quantity."""
+        s, c = self.v.sin_cos()
+        sc, cc = self.c.sin_cos()
+        return self._unary(s, c, -s, sc, cc), self._unary(c, -s, -c, cc, -sc)
+
+    def __gt__(self, other: Any) -> bool:
+        return bool(self.v > other)
+
+    def __lt__(self, other: Any) -> bool:
+        return bool(self.v < other)
+
+
 def tight(x: Any) -> Any:
-    """:meth:`Dual.tight` of a Dual; a ball as it is."""
-    return x.tight() if isinstance(x, Dual) else x
+    """:meth:`Dual.tight` or :meth:`Jet.tight`; a ball as it is."""
+    return x.tight() if isinstance(x, (Dual, Jet)) else x
 
 
 def value(x: Any) -> Ball:
-    """The value's enclosure of a Dual, or the ball itself."""
-    return x.v if isinstance(x, Dual) else x
+    """The value's enclosure of a Dual or Jet, or the ball itself."""
+    return x.v if isinstance(x, (Dual, Jet)) else x
 
 
-__all__ = ["Dual", "tight", "value"]
+__all__ = ["Dual", "Jet", "tight", "value"]

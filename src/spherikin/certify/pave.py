@@ -31,7 +31,9 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..model import Mechanism
+from ..position.closed_form import dyad_plan
 from ..sweeps.poser import Poser
+from .continued import LoopPruner, check_loop, pave_loop
 from .enclose import check_certifiable, enclose
 from .witness import Searcher
 
@@ -327,12 +329,20 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     width = _check_width(min_width)
     n_jobs = _check_jobs(jobs)
     names, whole = _check_box(mech, box, "inputs")
-    pr = _Pruner(mech, names, held or {}, kinds, branch)
     cert = Certificate(names, whole, kinds, width)
-    if n_jobs > 1:
-        free, unassembled, narrow = _pave_parallel(pr, whole, width, n_jobs)
+    pr: _Pruner | LoopPruner
+    if dyad_plan(mech) is None:  # no closed form: the loop closure, the branch continued box to box
+        check_loop(mech, branch)
+        pr = LoopPruner(mech, names, held or {}, kinds)
+        free, narrow, joined_not = pave_loop(pr, whole, width)
+        cert.undecided += joined_not
+        unassembled: list[Box] = []
     else:
-        free, unassembled, narrow = _pave(pr, [whole], width)
+        pr = _Pruner(mech, names, held or {}, kinds, branch)
+        if n_jobs > 1:
+            free, unassembled, narrow = _pave_parallel(pr, whole, width, n_jobs)
+        else:
+            free, unassembled, narrow = _pave(pr, [whole], width)
     cert.free, cert.unassembled = free, unassembled
     for b, w in zip(narrow, pr.witnesses(narrow)):
         if w is None:
