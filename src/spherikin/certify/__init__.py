@@ -3,9 +3,12 @@
 :func:`certify` paves a box of inputs (degrees) into free, singular, undecided and
 unassembled boxes, :func:`certify_around` finds the largest certified free box about a
 pose. The proofs are Arb enclosures (python-flint) of the closed form's poses and of the
-type I and II measures (:mod:`spherikin.certify.enclose`); they need a mechanism that
-closes one RRR dyad at a time (:func:`spherikin.position.dyad_plan`: the four-bar,
-slider-crank, 5R and the six-bars) with the spherical Gruebler count.
+type I and II measures (:mod:`spherikin.certify.enclose`) where the mechanism closes one
+RRR dyad at a time (:func:`spherikin.position.dyad_plan`: the four-bar, slider-crank, 5R
+and the six-bars); otherwise (the 3-RRR wrists, the 3-RRP) a parametric Krawczyk test on
+the loop closure in joint space, the branch continued from the file's pose box to box
+(:mod:`spherikin.certify.loop`, :mod:`spherikin.certify.continued`). Both need the
+spherical Gruebler count.
 """
 
 from __future__ import annotations

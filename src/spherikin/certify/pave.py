@@ -13,7 +13,9 @@ Each box is enclosed in Arb (:func:`spherikin.certify.enclose.enclose`) on the b
   the fold of a dyad, the edge of the assembled part), else **undecided**.
 
 Floats only look for witnesses; a proof of freedom never rests on them, and the rank
-tolerance plays no part in one.
+tolerance plays no part in one. A mechanism without a closed form is paved by
+:func:`spherikin.certify.continued.pave_loop` instead (the loop closure's Krawczyk test,
+the branch continued box to box; no box is proved unassembled there).
 """
 
 from __future__ import annotations
@@ -300,8 +302,8 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     Parameters
     ----------
     mech : Mechanism
-        With a closed form (:func:`spherikin.position.dyad_plan`) and the spherical
-        Gruebler count.
+        With the spherical Gruebler count; with a closed form
+        (:func:`spherikin.position.dyad_plan`) or else on the loop closure.
     box : mapping of str to (lo, hi)
         Input -> interval, degrees (offsets from the file's pose); one to three inputs.
     types : sequence of {"I", "II"}
@@ -313,7 +315,7 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
         Closed-form assembly mode (default the file's, as the sweeps).
     jobs : int, optional
         Processes that share the box queue (default 1; 0: one per core). The paving
-        does not depend on it.
+        does not depend on it. (One process without a closed form.)
 
     Returns
     -------
@@ -432,6 +434,10 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
     if not centre:
         raise InputError("expected at least one input NAME=DEG", "around")
     names, _ = _check_box(mech, {n: (float(v), float(v) + 1.0) for n, v in centre.items()}, "around")
+    if dyad_plan(mech) is None:
+        raise InputError(f"the largest free box about a pose needs a closed-form (dyad) mechanism; "
+                         f"{mech.name or 'the mechanism'} has none: certify a box of its inputs (--input, on the "
+                         "loop closure) or, for a wrist, its tilt (--around-orientation)", "around")
     point = np.array([float(centre[n]) for n in names])
     r_max = float(max_radius)
     pr = _Pruner(mech, names, held or {}, kinds, branch)

@@ -93,10 +93,12 @@ def certify_command(
         "(docs/json.md)."))] = False,
 ) -> None:
     """Prove a box of inputs free of type II (or type I) singularities on the file's
-    assembly branch, by interval arithmetic (Arb) over the closed-form dyads: the box is split
-    into free (proved), singular (with a witness pose the rank truth confirms), undecided
-    and unassembled boxes. Needs a mechanism that closes one RRR dyad at a time; a wrist
-    whose legs are RRR dyads is certified in output coordinates with --around-orientation."""
+    assembly branch, by interval arithmetic (Arb): over the closed-form dyads where the
+    mechanism closes one RRR dyad at a time, else (the 3-RRR, the Agile Eye, the 3-RRP) on the
+    loop closure by a Krawczyk test, the branch continued from the file's pose box to box.
+    The box is split into free (proved), singular (with a witness pose the rank truth
+    confirms), undecided and unassembled boxes. --around needs the closed form; a wrist whose
+    legs are RRR dyads is also certified in output coordinates with --around-orientation."""
     from ..certify.pave import certify as pave
     from ..certify.pave import certify_around
 
