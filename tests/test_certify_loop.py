@@ -59,7 +59,7 @@ def test_jet_forms_hold_the_float_values() -> None:
     their excess over the range shrinks with the box (second order)."""
     arb = flint.arb
 
-    def fun(a, b):  # noqa: ANN001, ANN202 - Jets and floats alike
+    def fun(a, b):  # Jets and floats alike
         if isinstance(a, Jet):
             s, c = (a * b + a).tight().sin_cos()
             return ((s * c).tight() * a - b * b * 3 + 1).tight()
