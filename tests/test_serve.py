@@ -58,7 +58,7 @@ def test_analyze_is_the_json_of_analyze_json(url, capsys, name: str) -> None:
     for which in (0, 1):
         values = _values(mech, which)
         status, data = post(url, "/api/analyze", {"mechanism": name, "inputs": values})
-        args = ["analyze", name, "--json"] + [a for n, v in values.items() for a in ("--input", f"{n}={v!r}")]
+        args = ["analyze", name, "--json", "--engine", "compiled"] + [a for n, v in values.items() for a in ("--input", f"{n}={v!r}")]
         code, out, _ = _cli(capsys, args)
         assert (status, code) == (200, 0)
         assert data == json.loads(out)
