@@ -242,6 +242,39 @@ def kernel_alone(mech: object, vec: np.ndarray) -> dict[str, float]:
     return {"n": float(len(axes.reshape(-1, *axes.shape[-2:]))), "wall": wall, "cpu": cpu}
 
 
+#: The one-shot commands timed by :func:`bench_startup`, with their targets (seconds).
+STARTUP = [
+    (["--help"], 0.3),
+    (["--version"], None),
+    (["analyze", "four-bar"], 0.5),
+    (["analyze", "four-bar", "--json"], None),
+    (["analyze", "four-bar", "--input", "A=30"], None),
+    (["analyze", "four-bar", "--engine", "compiled"], None),
+    (["analyze", "3-rrr"], None),
+]
+
+
+def bench_startup(repeats: int = 5) -> list[dict[str, Any]]:
+    """Start-up: each command of :data:`STARTUP` in a fresh process, best of `repeats`."""
+    return [{"args": args, "target": target, **best_command(args, repeats)} for args, target in STARTUP]
+
+
+def startup_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The table of :func:`bench_startup`."""
+    lines = ["## Start-up", "",
+             "A fresh process per command, its output discarded (best of the repeats; imports, the file's",
+             "parsing and the analysis of one pose; `analyze` runs the NumPy reference unless",
+             "`--engine compiled`, which loads numba and the compiled kernels from their cache).", "",
+             "| command | wall time | CPU time | peak memory | target | verdict |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        t = r["target"]
+        lines.append(f"| `spherikin {' '.join(r['args'])}` | {r['wall']:.2f} s | {r['cpu']:.2f} s | "
+                     f"{r['rss_kb'] / 1024:,.0f} MB | {f'< {t:g} s' if t else ''} | "
+                     f"{verdict(r['wall'], t, higher=False) if t else ''} |")
+    return lines + [""]
+
+
 def bench_cli_sweep(samples: tuple[int, int] = (1_000_000, 4_000_000), repeats: int = 2) -> dict[str, Any]:
     """``spherikin sweep four-bar --input A=0:360:STEP --out FILE --no-progress`` for two
     numbers of samples; their difference (start-up, imports and the located poses cancel)
@@ -537,9 +570,13 @@ def main() -> None:
     parser.add_argument("--designs", action="store_true",
                         help="only the designs per second of a 100 x 100 four-bar design grid, 360 crank steps (printed)")
     parser.add_argument("--workers", type=int, default=2, help="with --designs: LocalCluster workers (0: in-process)")
+    parser.add_argument("--startup", action="store_true", help="only the start-up of one-shot commands (printed)")
     parser.add_argument("--scaling", action="store_true",
                         help="only time and peak memory of sweeps and maps from 10^4 to 10^8 samples (printed)")
     args = parser.parse_args()
+    if args.startup:
+        print("\n".join(startup_lines(bench_startup(1 if args.quick else 5))))
+        return
     if args.scaling:
         print("\n".join(scaling_lines(bench_scaling((10**4, 10**5) if args.quick else (10**4, 10**5, 10**6, 10**7, 10**8)))))
         return
@@ -558,6 +595,7 @@ def main() -> None:
     single = bench_single_calls(200 if args.quick else 2000)
     cli_sweep = bench_cli_sweep((20_000, 80_000) if args.quick else (1_000_000, 4_000_000))
     cli_map = bench_cli_map(1 if args.quick else 2)
+    startup = bench_startup(1 if args.quick else 5)
     rate_wall, rate_cpu = fb["n"] / fb["wall"], fb["n"] / fb["cpu"]
     pipeline_wall = fb["n"] / (fb["wall"] + fb["poses_wall"])
     base_rate = bl["n"] / bl["wall"]
@@ -604,6 +642,7 @@ def main() -> None:
         "",
         *single_call_lines(single),
         *cli_path_lines(cli_sweep, cli_map),
+        *startup_lines(startup),
     ]
     (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + KEPT + "\n" + kept_text(HERE / "RESULTS.md"))
     print("\n".join(lines))
