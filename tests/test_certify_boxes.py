@@ -208,6 +208,36 @@ def test_plot_with_a_maps_curves(tmp_path: Path, capsys: pytest.CaptureFixture[s
         assert main(bad) == 2, bad
     err = capsys.readouterr().err
     assert "another mechanism" in err and "--curves" in err and "--plot" in err
+    # `spherikin plot CERT.json --map MAP.nc`: the same figure from the written certificate
+    assert main(["plot", str(cert_json), "--map", str(nc), "--out", str(tmp_path / "r.png")]) == 0
+    img = mpimg.imread(tmp_path / "r.png")[..., :3]
+    assert count(CURVES["II"]) > 50 and count(WITNESS) > 0
+    capsys.readouterr()
+    # refused: a missing map, --map without a certificate
+    for bad in (["plot", str(cert_json), "--map", str(tmp_path / "none.nc"), "--out", str(tmp_path / "s.png")],
+                ["plot", "5r", "--map", str(nc), "--out", str(tmp_path / "s.png")]):
+        assert main(bad) == 2, bad
+    err = capsys.readouterr().err
+    assert "no such file" in err and "certificate" in err
+
+
+def test_plot_map_must_hold_what_the_certificate_holds(seven_bar: spherikin.Mechanism, tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from spherikin.errors import InputError
+    from spherikin.plot.paving import write_paving_figure
+
+    nc = tmp_path / "m.nc"
+    spherikin.map(seven_bar, {"A1": (-4, 4, 2), "A2": (-4, 4, 2)}, held={"A3": 0.0}, degrees=True).to_netcdf(nc)
+    for a3, ok in ((0.0, True), (10.0, False)):
+        cert = certify(seven_bar, {"A1": (-2, 2), "A2": (-2, 2)}, held={"A3": a3}, min_width=1.0)
+        path = tmp_path / f"c{a3:g}.json"
+        path.write_text(json.dumps(cert.as_dict()))
+        assert cert.as_dict()["held"] == {"A3": a3}
+        if ok:
+            assert write_paving_figure(path, tmp_path / "ok.png", nc).is_file()
+        else:
+            with pytest.raises(InputError, match="holding"):
+                write_paving_figure(path, tmp_path / "no.png", nc)
 
 
 def _other_5r() -> spherikin.Mechanism:

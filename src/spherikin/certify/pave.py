@@ -59,6 +59,8 @@ class Certificate:
     singular : list of (box, witness)
         The witness: degrees per input name.
     seconds : float
+    held : dict of str to float
+        Degrees of the inputs held (those named by ``held``; the others are at 0).
     """
 
     names: tuple[str, ...]
@@ -70,6 +72,7 @@ class Certificate:
     undecided: list[Box] = field(default_factory=list)
     unassembled: list[Box] = field(default_factory=list)
     seconds: float = 0.0
+    held: dict[str, float] = field(default_factory=dict)
 
     @property
     def verdict(self) -> str:
@@ -103,6 +106,7 @@ class Certificate:
             "unassembled": [named(b) for b in self.unassembled],
             "free_fraction": self.free_fraction,
             "seconds": self.seconds,
+            "held": dict(self.held),
         }
 
 
@@ -331,7 +335,7 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     width = _check_width(min_width)
     n_jobs = _check_jobs(jobs)
     names, whole = _check_box(mech, box, "inputs")
-    cert = Certificate(names, whole, kinds, width)
+    cert = Certificate(names, whole, kinds, width, held={k: float(v) for k, v in (held or {}).items()})
     pr: _Pruner | LoopPruner
     if dyad_plan(mech) is None:  # no closed form: the loop closure, the branch continued box to box
         check_loop(mech, branch)

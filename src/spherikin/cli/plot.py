@@ -43,26 +43,35 @@ def plot_command(
         typer.Option("--submechanism", "-s",
                      help="n-dof: draw the single-dof sub-mechanism driven by this input, the others locked."),
     ] = None,
+    map_file: Annotated[Path | None, typer.Option(
+        "--map", help="With a certificate (the JSON of `spherikin certify`): a map (.nc of `spherikin map` over "
+        "the same two inputs, holding the same others) whose traced singularity curves are drawn over the "
+        "paving.")] = None,
 ) -> None:
     """Draw a mechanism at a pose (links as great-circle arcs, labelled poles, singularity badge),
     or the map / sweep / design figure of a dataset, or a workspace file's polar tilt-and-torsion maps and sphere
     view (`spherikin workspace`)."""
     if is_stdout(out):  # --out -: the figure as PNG bytes on standard output, nothing else there
         with standard_output(".png") as tmp:
-            _plot(mech, tmp, input, view, kennedy, measure, submechanism)
+            _plot(mech, tmp, input, view, kennedy, measure, submechanism, map_file)
         return
-    path = _plot(mech, out, input, view, kennedy, measure, submechanism)
+    path = _plot(mech, out, input, view, kennedy, measure, submechanism, map_file)
     console.print(f"wrote {path}", highlight=False)
 
 
 def _plot(mech: str, out: Path, input: list[str] | None, view: str, kennedy: bool, measure: str | None,
-          submechanism: str | None) -> Path:
+          submechanism: str | None, map_file: Path | None = None) -> Path:
     """Write the figure of ``plot`` to `out`; returns the path written."""
     if mech.lower().endswith(".json"):  # the JSON of `spherikin certify`: its paving
         from ..plot.paving import read_certificate, write_paving_figure
 
         if read_certificate(mech) is not None:
-            return write_paving_figure(mech, out)
+            if map_file is not None and not map_file.is_file():
+                raise InputError(f"--map {str(map_file)!r}: no such file")
+            return write_paving_figure(mech, out, map_file)
+    if map_file is not None:
+        raise InputError("--map draws a map's curves over the paving of a certificate (the JSON of "
+                         "`spherikin certify`); give one as the first argument")
     if mech.lower().endswith(".nc"):
         if input or submechanism:
             raise InputError("--input and --submechanism are for a mechanism, not for a dataset (.nc)")

@@ -186,12 +186,16 @@ def write_paving_figure(path: str | Path, out: str | Path, curves_from: str | Pa
         The JSON of ``spherikin certify --json`` (or ``--out``).
     out : path
     curves_from : path, optional
-        A map (NetCDF of ``spherikin map``) whose traced curves are drawn over it.
+        A map (NetCDF of ``spherikin map``) whose traced curves are drawn over it: over
+        the certificate's two inputs, holding the others where the certificate does
+        (its ``held``, where it records them). The JSON does not name the mechanism:
+        the map must be of the same file and branch.
     """
     cert = read_certificate(path)
     if cert is None:
         raise InputError("not the JSON of spherikin certify", "data", value=str(path))
-    curves = [] if curves_from is None else map_curves(curves_from, list(cert["inputs"]))
+    expect = {"held": cert["held"]} if isinstance(cert.get("held"), dict) else None
+    curves = [] if curves_from is None else map_curves(curves_from, list(cert["inputs"]), expect)
     return paving_figure_of(cert, out, curves)
 
 
