@@ -131,3 +131,43 @@ def test_the_design_file_records_them(tmp_path, capsys):
     assert main(four) == 2
     assert main(["design", "3-rrr", "--dim", "proximal=60:90:30", "--wrist-grid", "60:5:20", "--scheduler",
                  "inline", "--out", str(tmp_path / "g.nc"), "--no-progress"]) == 2
+
+
+def test_the_twist_of_a_90_degree_3rrr_is_a_torsion_of_the_agile_eye():
+    """With equal cones and 90-degree arcs the platform twist moves only the home pose: the
+    design of twist t is the Agile Eye (twist -120) and its torsion-0 slice about home is
+    the Agile Eye's slice at torsion t + 120. Its GCI there is larger than at torsion 0 on
+    the default grid and on one nine times finer, so the GCI optimum is not at -120."""
+    eye = mechanism_from_dict(families.agile_eye())
+    for twist in (-114.0, -126.0):
+        row = dd.evaluate(spec(platform_twist=twist, branch=-1), ())
+        ds = spherikin.workspace_map(eye, tilt=(0.0, GRID[0], GRID[1]), azimuth=(-180.0, 180.0, GRID[2]),
+                                     torsion=twist + 120.0, degrees=True)
+        (home,) = [m for m in summarize_workspace(ds)["modes"] if m["home"]]
+        assert row["gci"] == pytest.approx(home["gci"], rel=1e-9)
+    fine = (90.0, 1.0, 2.0)
+    gci = {t: separately_at(eye, fine, t)["gci"] for t in (0.0, 6.0, -6.0)}
+    assert gci[6.0] > gci[0.0] + 2e-3 and gci[-6.0] < gci[0.0]  # no symmetry in torsion: the legs have a hand
+    assert dd.evaluate(spec(platform_twist=-114.0, branch=-1), ())["gci"] > dd.evaluate(
+        spec(platform_twist=-120.0, branch=-1), ())["gci"] + 2e-3
+
+
+def separately_at(mech, grid, torsion: float) -> dict:
+    ds = spherikin.workspace_map(mech, tilt=(0.0, grid[0], grid[1]), azimuth=(-180.0, 180.0, grid[2]),
+                                 torsion=torsion, degrees=True)
+    (home,) = [m for m in summarize_workspace(ds)["modes"] if m["home"]]
+    return home
+
+
+def test_the_gci_optimum_of_the_twist_is_that_of_a_bounded_scalar_search():
+    from scipy.optimize import minimize_scalar
+
+    grid = (90.0, 6.0, 20.0)
+    prob = do.problem("3-rrr", ["platform_twist=-130:-100"], ["branch=-1"], "gci", wrist_grid=grid)
+    result = do.optimize(prob, seed=0, maxiter=5, popsize=4, scheduler="inline")
+    other = minimize_scalar(lambda t: -dd.evaluate(spec(grid, platform_twist=float(t), branch=-1), ())["gci"],
+                            bounds=(-130.0, -100.0), method="bounded", options={"xatol": 0.05})
+    s = result.summary()
+    assert abs(s["best"]["platform_twist"] - other.x) < 1.0
+    assert s["objective"] == pytest.approx(-other.fun, abs=2e-4)
+    assert s["objective"] > dd.evaluate(spec(grid, platform_twist=-120.0, branch=-1), ())["gci"]

@@ -16,6 +16,9 @@ The objective is maximised:
   largest singularity-free tilt about home (degrees) and the global conditioning index of
   the file's working mode, on the coarse workspace grid ``wrist_grid``
   (:func:`spherikin.design_range.wrist_measures`); with no constraint no input is swept.
+  Both are of the torsion-0 slice about home: a dimension that moves only the home pose (a
+  3-RRR's twist with equal cones and 90-degree arcs turns the Agile Eye about its platform
+  axis) chooses the slice, and the GCI's optimum need not be the isotropic home.
 
 A constraint ``full_turn`` asks every input to turn 360 degrees with no type II pose.
 
