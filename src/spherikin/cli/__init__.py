@@ -27,29 +27,30 @@ _AT_START = threading.current_thread() is threading.main_thread() and \
 if _AT_START:
     signal.signal(signal.SIGINT, _interrupted_at_start)
 
-import re
-import warnings
-from collections.abc import Callable
-from typing import Any
+try:  # (the handler is put back even where an import fails)
+    import re
+    import warnings
+    from collections.abc import Callable
+    from typing import Any
 
-import click
-import typer
-from rich.markup import escape
+    import click
+    import typer
+    from rich.markup import escape
 
-from ..errors import AssemblyError, SpecWarning, SpherikinError
-from . import analyze as _analyze  # noqa: F401  (registers commands)
-from . import certify as _certify  # noqa: F401  (registers certify)
-from . import design_opt as _design_opt  # noqa: F401  (registers optimize)
-from . import new as _new  # noqa: F401  (registers new and its families)
-from . import plot as _plot  # noqa: F401  (registers plot, report)
-from . import position as _position  # noqa: F401  (registers trace, modes)
-from . import serve as _serve  # noqa: F401  (registers serve)
-from . import sweep as _sweep  # noqa: F401  (registers sweep, map, design)
-from . import workspace as _workspace  # noqa: F401  (registers ik, workspace)
-from ._app import app, err_console, flag_message
-
-if _AT_START:
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    from ..errors import AssemblyError, SpecWarning, SpherikinError
+    from . import analyze as _analyze  # noqa: F401  (registers commands)
+    from . import certify as _certify  # noqa: F401  (registers certify)
+    from . import design_opt as _design_opt  # noqa: F401  (registers optimize)
+    from . import new as _new  # noqa: F401  (registers new and its families)
+    from . import plot as _plot  # noqa: F401  (registers plot, report)
+    from . import position as _position  # noqa: F401  (registers trace, modes)
+    from . import serve as _serve  # noqa: F401  (registers serve)
+    from . import sweep as _sweep  # noqa: F401  (registers sweep, map, design)
+    from . import workspace as _workspace  # noqa: F401  (registers ik, workspace)
+    from ._app import app, err_console, flag_message
+finally:
+    if _AT_START:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 __all__ = ["app", "main", "printable", "run"]
 
