@@ -32,7 +32,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from ..sweeps.curves import trace_curve
 from ..sweeps.locate import Unassembled
-from .grid import Evaluator, WorkspaceSpec
+from .follow import TracedDetA, mode_states
+from .grid import Evaluator, WorkspaceSpec, solved_numerically
 from .jacobian import has_leg_matrices, leg_matrices
 from .legs import to_frame
 from .scalar import ScalarLegs
@@ -55,6 +56,7 @@ class Seed:
     b: tuple[float, float]
     fa: float
     fb: float
+    start: Any = None  # numeric legs (type II): (q, axes) per leg index of the mode at a
 
     def guess(self) -> FloatArray:
         t = self.fa / (self.fa - self.fb)
@@ -85,13 +87,16 @@ def edge_seeds(spec: WorkspaceSpec, rows: slice, data: dict[str, FloatArray],
     radial = np.radians(spec.radial.degrees)
     azimuth = np.radians(spec.azimuth.degrees)
     start = rows.start
-    blocks = dict(data)
+    blocks = {k: v for k, v in data.items() if k != "numeric"}
+    numeric = dict(data.get("numeric", {}))
     if previous is not None:
-        blocks = {k: np.concatenate([previous[k][-1:], v], axis=0) for k, v in data.items()}
+        blocks = {k: np.concatenate([previous[k][-1:], v], axis=0) for k, v in blocks.items()}
+        numeric = {k: np.concatenate([previous["numeric"][k][-1:], v], axis=0) for k, v in numeric.items()}
         start -= 1
     disc = blocks["discriminant"]
     n_legs = disc.shape[-1]
-    legs_ok = np.isfinite(disc) & (disc >= -1e-12)
+    with np.errstate(invalid="ignore"):
+        legs_ok = ~np.isfinite(disc) | (disc >= -1e-12)  # NaN: not a dyad (not checked)
     out: list[Seed] = []
     for kind, values in (("II", blocks["det_A"]), ("I", disc)):
         for k in range(values.shape[-1]):
@@ -109,10 +114,15 @@ def edge_seeds(spec: WorkspaceSpec, rows: slice, data: dict[str, FloatArray],
                 cross = ok[tuple(lo)] & ok[tuple(hi)] & (np.sign(fa) * np.sign(fb) < 0)
                 for i, j in zip(*np.nonzero(cross)):
                     i2, j2 = (i + 1, j) if axis == 0 else (i, j + 1)
+                    state = None
+                    if kind == "II" and numeric:
+                        state = mode_states(spec, {n: cells[i, j] for n, cells in numeric.items()}, k)
+                        if state is None:
+                            continue
                     out.append(Seed(kind, k if kind == "II" else -1, 0 if kind == "II" else k + 1,
                                     (float(radial[start + i]), float(azimuth[j])),
                                     (float(radial[start + i2]), float(azimuth[j2])),
-                                    float(fa[i, j]), float(fb[i, j])))
+                                    float(fa[i, j]), float(fb[i, j]), state))
     return out
 
 
@@ -242,11 +252,18 @@ def trace_all(ev: Evaluator, spec: WorkspaceSpec, seeds: Sequence[Seed],
         same = [c for c in curves if (c.kind, c.mode, c.leg) == (seed.kind, seed.mode, seed.leg)]
         if any(len(c.points) and _distance(guess, c.points) < near for c in same):
             continue
-        g = charts.function(seed.kind, seed.mode, seed.leg)
+        refresh = None
+        g: Callable[[FloatArray], float]
+        if seed.kind == "II" and seed.start is not None:  # numeric legs: continued along the curve
+            traced = TracedDetA(ev, spec.modes[seed.mode], charts.to_chart, charts.to_plane(np.asarray(seed.a)),
+                                *seed.start)
+            g, refresh = traced, traced.refresh
+        else:
+            g = charts.function(seed.kind, seed.mode, seed.leg)
         start = _root_on_edge(g, charts, seed)
-        if start is None:
+        if start is None or (refresh is not None and not traced.reset(start)):
             continue
-        pts = trace_curve(g, start, charts.lower, charts.upper, step)
+        pts = trace_curve(g, start, charts.lower, charts.upper, step, refresh=refresh)
         if seed.kind == "I":
             pts = np.array([_to_fold_side(g, p, size) for p in pts]) if len(pts) else pts
         if len(pts):
@@ -344,11 +361,20 @@ def _self_motion_type(ev: Evaluator, spec: WorkspaceSpec, leg: Any, chart: Float
     w /= np.linalg.norm(w)
     m = leg.cos_base * a + math.sqrt(max(0.0, 1.0 - leg.cos_base ** 2)) * w
     k = ev.plan.legs.index(leg)
-    sols[k] = (m, m, np.array(0.0))
-    others = all(np.isfinite(sol[0][0]) for i, sol in enumerate(sols) if i != k and ev.plan.legs[i].kind == "dyad")
+    numeric = [solved_numerically(other, ev.method) for other in ev.plan.legs]
+    if numeric[k]:  # a dyad solved numerically: its one solution, the middle axis at m
+        ax = np.full_like(base, np.nan)
+        ax[[leg.base, leg.middle, leg.tip]] = base[leg.base], m, base[leg.tip]
+        sols[k] = np.empty((), dtype=object)
+        sols[k][()] = [(ax, None)]
+    else:
+        sols[k] = (m, m, np.array(0.0))
+    others = all(len(sol[()]) > 0 if numeric[i] else np.isfinite(sol[0][0])
+                 for i, sol in enumerate(sols) if i != k and ev.plan.legs[i].kind == "dyad")
     if not others:
         return "none"
-    pose = ev.poses(base, sols, np.array(True), spec.modes[:1])[0]
+    first = tuple(1 if numeric[i] else label for i, label in enumerate(spec.modes[0]))
+    pose = ev.poses(base, sols, np.array(True), [first])[0]
     code = int(analyze(ev.mech, to_frame(ev.mech, pose[None]), tol)["type"][0])
     return names[code] if code >= 0 else "none"
 
@@ -388,7 +414,7 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
         base, sols, ok = ev.legs(rotation, point)
         poses = ev.poses(base, sols, ok, spec.modes)
         det_a, _ = leg_matrices(ev.mech, ev.plan, poses)
-        disc = np.repeat(ev.discriminants(sols)[..., None, :], n_modes, axis=-2)
+        disc = np.repeat(ev.discriminants(base)[..., None, :], n_modes, axis=-2)
         signs = np.sign(np.nan_to_num(np.concatenate([det_a[..., None], disc], axis=-1), nan=0.0))
         return signs, np.repeat(np.asarray(ok)[..., None], n_modes, axis=-1)
 
@@ -422,6 +448,16 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
                 found = minimize_scalar(along, bounds=(bearings[k] - span, bearings[k] + span), method="bounded",
                                         options={"xatol": 1e-12})
                 best[m] = min(best[m], float(found.fun), float(radius[k]))
+    best = np.asarray(bounded_by(ev, spec, [float(b) for b in best], curves, points))
+    best[home_bad] = 0.0
+    return [float(b) for b in best]
+
+
+def bounded_by(ev: Evaluator, spec: WorkspaceSpec, radius: Sequence[float], curves: Sequence[Curve],
+               points: Sequence[SingularPoint]) -> list[float]:
+    """Per mode the smaller of `radius` and of the distances from home of the mode's traced
+    curves (and those of every mode) and of the self-motion points (radians)."""
+    best = np.array(radius, dtype=float)
     charts = Charts(ev, spec)
     for curve in curves:
         if not len(curve.points):
@@ -433,7 +469,6 @@ def largest_free_radius(ev: Evaluator, spec: WorkspaceSpec, curves: Sequence[Cur
             best[curve.mode] = min(best[curve.mode], r)
     for p in points:
         best = np.minimum(best, float(_radius(ev, charts, charts.to_plane(p.chart)[None])[0]))
-    best[home_bad] = 0.0
     return [float(b) for b in best]
 
 

@@ -49,6 +49,7 @@ from .curves import (
     Curve,
     Seed,
     SingularPoint,
+    bounded_by,
     chart_points,
     edge_seeds,
     largest_free_radius,
@@ -56,6 +57,7 @@ from .curves import (
     self_motion_points,
     trace_all,
 )
+from .follow import numeric_free_radius
 from .grid import (
     Evaluator,
     WorkspaceSpec,
@@ -65,6 +67,7 @@ from .grid import (
     variable_names,
 )
 from .ik import branch_label
+from .jacobian import has_leg_matrices
 
 FloatArray = NDArray[np.float64]
 
@@ -272,16 +275,17 @@ def _run(mech: Mechanism, spec: WorkspaceSpec, path: str, curves: bool, rows_per
     sums = _Sums(n_modes, spec.condition_limit, lambda block: _distance(ev, radial[block], azimuth))
     seeds: list[Seed] = []
     candidates: list[Any] = []
-    trace = curves and ev.closed_form
+    trace = curves
+    labeller = ev.labeller(spec)
     try:
         done = grid.computed_rows(blocks)
         previous = None
         for k, block in enumerate(blocks):
             if done[k]:
                 values = grid.read(["reachable", "type", "condition_number", "det_A"], block)
-                data = seed_data(ev, spec, block, values) if trace else None
+                data = seed_data(ev, spec, block, values, labeller) if trace or labeller is not None else None
             else:
-                values, data = compute_rows(ev, spec, block)
+                values, data = compute_rows(ev, spec, block, labeller)
                 grid.write(block, values)
                 if k < len(blocks) - 1 and grid.due(CHECKPOINT_SECONDS):
                     grid.checkpoint()
@@ -296,12 +300,12 @@ def _run(mech: Mechanism, spec: WorkspaceSpec, path: str, curves: bool, rows_per
         traced = trace_all(ev, spec, seeds, None if progress is None else (lambda d, t: progress("curves", d, t))) \
             if trace else []
         points = self_motion_points(ev, spec, candidates, spec.tol) if trace else []
+        cap = spec.radial.stop if ev.plan.kind == "orientation" else 180.0
         if ev.closed_form:
             free = [math.degrees(r) for r in largest_free_radius(ev, spec, traced, points)]
-            cap = spec.radial.stop if ev.plan.kind == "orientation" else 180.0
         else:
-            cap = _grid_extent(ev, spec)
-            free = [math.degrees(min(r, math.radians(cap))) for r in sums.nearest_bad]
+            rays = numeric_free_radius(ev, spec, ev.home_solutions(spec))
+            free = [math.degrees(r) for r in bounded_by(ev, spec, rays, traced, points)]
     except BaseException:
         grid.close(complete=False)
         raise
@@ -309,9 +313,21 @@ def _run(mech: Mechanism, spec: WorkspaceSpec, path: str, curves: bool, rows_per
     groups = {"mode": _mode_vars(ev, spec, sums, free, bound), "curve_point": _curve_vars(ev, spec, traced),
               "singular_point": _point_vars(spec, points)}
     grid.finish_workspace(groups, {"complete": 1, "curve_method": "continuation" if trace else "none",
-                                   "free_method": "rays" if ev.closed_form else "grid",
+                                   "curves_traced": json.dumps(curves_traced(ev, trace)), "free_method": "rays",
                                    "condition_limit": spec.condition_limit, "method": spec.method})
     return open_dataset(path)
+
+
+def curves_traced(ev: Evaluator, trace: bool) -> dict[str, Any]:
+    """Which curves are traced (the attribute ``curves_traced``): ``II`` how det A is
+    followed (``"closed_form"``, ``"continuation"`` of the numeric legs' solutions, or
+    ``"none"``: not traced, or A not defined), ``I`` per leg number how its type I curve
+    is followed (``"discriminant"`` of a dyad, solved in closed form or not; ``"none"``
+    for another leg: see docs/workspace.md)."""
+    matrices = has_leg_matrices(ev.mech, ev.plan)
+    kind_ii = "none" if not (trace and matrices) else "closed_form" if ev.closed_form else "continuation"
+    return {"II": kind_ii,
+            "I": {str(leg.number): "discriminant" if trace and leg.kind == "dyad" else "none" for leg in ev.plan.legs}}
 
 
 def _distance(ev: Evaluator, radial: FloatArray, azimuth: FloatArray) -> FloatArray:

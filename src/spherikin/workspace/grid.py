@@ -10,11 +10,12 @@ assembled, and the poses of all modes are analysed together
 (:func:`spherikin.backends.analyze_poses`), their output Jacobians and det A, det B
 computed in batches.
 
-A numeric leg's labels are its solutions' numbers at each output (1, 2, ... in the order of
-their angles, as ``spherikin ik`` numbers them); the grid's modes take the labels 1 to K,
+A numeric leg's labels are its solutions' numbers at the file's output (1, 2, ... in the
+order of their angles, as ``spherikin ik`` numbers them), carried over the grid by
+continuity (:mod:`spherikin.workspace.labels`); the grid's modes take the labels 1 to K,
 K the most solutions the leg has at the probe outputs (the file's output and up to 25
-outputs spread over the grid, :func:`numeric_counts`). At an output where the leg has
-fewer, the modes of the missing labels are not reachable there.
+outputs spread over the grid, :func:`numeric_counts`). At an output where a label has no
+solution, the modes with it are not reachable there.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from ..tolerances import TOL
 from .coords import OutputFrame, direction_point, output_frame, tt_matrix
 from .ik import METHODS, RIGID_TOL, branch_label, parse_branch
 from .jacobian import condition_numbers, leg_matrices, output_jacobian
+from .labels import Labeller, anchor_path
 from .legs import (
     Leg,
     LegPlan,
@@ -273,7 +275,8 @@ class Evaluator:
     def legs(self, rotation: FloatArray | None,
              point: FloatArray | None) -> tuple[FloatArray, list[Any], NDArray[np.bool_]]:
         """The base axes (..., J, 3), per leg (plus, minus, discriminant) (dyads), the
-        residual (rigid) or the solutions (numeric: an object array (...) of lists of axes),
+        residual (rigid) or the solutions (numeric: an object array (...) of lists of (axes,
+        tree angles), in the order of :func:`~spherikin.workspace.numeric.solve_batch`),
         and whether the legs reach (..., bool; direct joints included; a numeric leg: with
         at least one solution)."""
         base = tip_axes(self.solver, self.plan, rotation, point)
@@ -284,7 +287,7 @@ class Evaluator:
                 shape = base.shape[:-2]
                 flat_r = None if rotation is None else np.broadcast_to(rotation, (*shape, 3, 3)).reshape(-1, 3, 3)
                 flat_p = None if point is None else np.broadcast_to(point, (*shape, 3)).reshape(-1, 3)
-                found = solve_batch(self.solver, self.plan, leg, flat_r, flat_p, strict=False)
+                found = solve_batch(self.solver, self.plan, leg, flat_r, flat_p, strict=False, angles=True)
                 table = np.empty(len(found), dtype=object)
                 for i, f in enumerate(found):
                     table[i] = f
@@ -307,16 +310,19 @@ class Evaluator:
 
     def poses(self, base: FloatArray, sols: list[Any], ok: NDArray[np.bool_],
               modes: Sequence[tuple[int, ...]]) -> FloatArray:
-        """Poses (..., M, J, 3) of the modes; NaN where the legs do not reach."""
+        """Poses (..., M, J, 3) of the modes; NaN where the legs do not reach (a numeric leg:
+        the solution of each mode's label in its list, None or missing where it has none)."""
         out = np.repeat(base[..., None, :, :], len(modes), axis=-3)
         for k, branch in enumerate(modes):
             for leg, sol, label in zip(self.plan.legs, sols, branch):
                 if solved_numerically(leg, self.method):
                     for idx in np.ndindex(sol.shape):
                         found = sol[idx]
-                        if len(found) >= label:
-                            take = np.all(np.isfinite(found[label - 1]), axis=-1)
-                            out[(*idx, k)][take] = found[label - 1][take]
+                        entry = found[label - 1] if len(found) >= label else None
+                        if entry is not None:
+                            ax = entry[0]
+                            take = np.all(np.isfinite(ax), axis=-1)
+                            out[(*idx, k)][take] = ax[take]
                         else:
                             out[(*idx, k)] = np.nan
                 elif leg.kind == "dyad":
@@ -325,17 +331,43 @@ class Evaluator:
         return out
 
     def alignments(self, base: FloatArray) -> FloatArray:
-        """Per dyad leg a . t (..., L): +-1 where its tip axis meets its base axis (NaN for a rigid leg)."""
+        """Per dyad leg a . t (..., L): +-1 where its tip axis meets its base axis (NaN for
+        another leg). A dyad solved numerically has it too: it depends on the output only."""
         cols = [np.sum(base[..., leg.base, :] * base[..., leg.tip, :], axis=-1)
-                if leg.kind == "dyad" and not solved_numerically(leg, self.method)
-                else np.full(base.shape[:-2], np.nan) for leg in self.plan.legs]
+                if leg.kind == "dyad" else np.full(base.shape[:-2], np.nan) for leg in self.plan.legs]
         return np.stack(cols, axis=-1)
 
-    def discriminants(self, sols: list[Any]) -> FloatArray:
-        """Per dyad leg its discriminant (..., L); NaN for a rigid leg."""
-        cols = [sol[2] if leg.kind == "dyad" and not solved_numerically(leg, self.method)
-                else np.full(np.shape(sol), np.nan) for leg, sol in zip(self.plan.legs, sols)]
+    def discriminants(self, base: FloatArray) -> FloatArray:
+        """Per dyad leg its discriminant (..., L); NaN for another leg. It depends on the
+        output only (the tip's distance from the base), so a dyad solved numerically has it
+        too: its type I curves are those of the closed form."""
+        cols = [dyad_solutions(leg, base)[2] if leg.kind == "dyad" else np.full(base.shape[:-2], np.nan)
+                for leg in self.plan.legs]
         return np.stack(cols, axis=-1)
+
+    def numeric_legs(self, spec: WorkspaceSpec) -> list[tuple[int, Leg, int]]:
+        """The legs solved numerically: (index, leg, number of labels in the spec's modes)."""
+        return [(k, leg, max(1, max(m[k] for m in spec.modes))) for k, leg in enumerate(self.plan.legs)
+                if solved_numerically(leg, self.method)]
+
+    def labeller(self, spec: WorkspaceSpec) -> Labeller | None:
+        """The labels' carrier of the grid, started at its first output (None: no numeric leg)."""
+        legs = self.numeric_legs(spec)
+        if not legs:
+            return None
+        lab = Labeller(self.solver, self.plan, legs)
+        end = (math.radians(spec.radial.degrees[0]), math.radians(spec.azimuth.degrees[0]))
+        lab.start = lab.carry(*anchor_path(self.plan, self.frame, end, self.torsion))
+        return lab
+
+    def home_solutions(self, spec: WorkspaceSpec) -> dict[int, list[Any]]:
+        """Per numeric leg its labelled solutions at home (tilt 0 at the torsion; a point's
+        file direction), carried from the file's output."""
+        legs = self.numeric_legs(spec)
+        if not legs:
+            return {}
+        lab = Labeller(self.solver, self.plan, legs)
+        return lab.carry(*anchor_path(self.plan, self.frame, (0.0, 0.0), self.torsion))
 
 
 def variable_names(mech: Mechanism) -> list[str]:
@@ -343,7 +375,17 @@ def variable_names(mech: Mechanism) -> list[str]:
     return ["det_A", "det_B", *(f"measure_{m}" for m in measure_names(mech)), *(f"input_{n}" for n in mech.inputs)]
 
 
-def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice) -> tuple[dict[str, NDArray[Any]], dict[str, FloatArray]]:
+def _labelled(ev: Evaluator, labeller: Labeller | None, sols: list[Any]) -> list[Any]:
+    if labeller is None:
+        return sols
+    sols = list(sols)
+    for k, _leg, _count in labeller.legs:
+        sols[k] = labeller.label(k, sols[k])
+    return sols
+
+
+def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice,
+                 labeller: Labeller | None = None) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
     """The variables of rows of the grid (rows of the radial coordinate), and the data the
     curves are seeded from.
 
@@ -354,13 +396,18 @@ def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice) -> tuple[dict[
         ``det_B``, ``measure_<cond>``, ``input_<name>`` (degrees).
     seeds : dict of str to ndarray
         ``det_A`` (r, n_az, M), ``discriminant`` (r, n_az, L), ``reachable`` (r, n_az, M),
-        ``alignment`` (r, n_az, L): a . t of each leg.
+        ``alignment`` (r, n_az, L): a . t of each leg; with numeric legs ``numeric``: per
+        leg index its labelled solutions (object (r, n_az), lists of K (axes, q) or None).
+
+    `labeller` (:meth:`Evaluator.labeller`, fed the rows in order) labels the numeric legs;
+    without it their solutions are numbered as ``spherikin ik`` numbers them at each output.
     """
     mech = ev.mech
     radial = np.radians(spec.radial.degrees[rows])
     azimuth = np.radians(spec.azimuth.degrees)
     rotation, point = ev.targets(radial[:, None], azimuth[None, :])
     base, sols, ok = ev.legs(rotation, point)
+    sols = _labelled(ev, labeller, sols)
     poses = ev.poses(base, sols, ok, spec.modes)
     shape = poses.shape[:-2]
     flat = to_frame(mech, poses.reshape(-1, *poses.shape[-2:]))
@@ -381,18 +428,29 @@ def compute_rows(ev: Evaluator, spec: WorkspaceSpec, rows: slice) -> tuple[dict[
         values[f"measure_{m}"] = np.asarray(analysis[f"measure_{m}"]).reshape(shape)
     for n in mech.inputs:
         values[f"input_{n}"] = offsets[:, mech.joint_index[n]].reshape(shape)
-    seeds = {"det_A": values["det_A"], "discriminant": ev.discriminants(sols), "reachable": values["reachable"],
-             "alignment": ev.alignments(base)}
+    seeds: dict[str, Any] = {"det_A": values["det_A"], "discriminant": ev.discriminants(base),
+                             "reachable": values["reachable"], "alignment": ev.alignments(base)}
+    if labeller is not None:
+        seeds["numeric"] = {k: sols[k] for k, _leg, _c in labeller.legs}
     return values, seeds
 
 
-def seed_data(ev: Evaluator, spec: WorkspaceSpec, rows: slice, values: dict[str, NDArray[Any]]) -> dict[str, FloatArray]:
+def seed_data(ev: Evaluator, spec: WorkspaceSpec, rows: slice, values: dict[str, NDArray[Any]],
+              labeller: Labeller | None = None) -> dict[str, Any]:
     """The ``seeds`` of :func:`compute_rows` for rows already computed (`values` read back
     from the file: ``det_A``, ``reachable``); the legs' discriminants and alignments are
-    computed again (closed forms only, no analysis)."""
+    computed again (no analysis), and numeric legs solved and labelled again (`labeller`)."""
     radial = np.radians(spec.radial.degrees[rows])
     azimuth = np.radians(spec.azimuth.degrees)
     rotation, point = ev.targets(radial[:, None], azimuth[None, :])
-    base, sols, _ok = ev.legs(rotation, point)
-    return {"det_A": values["det_A"], "discriminant": ev.discriminants(sols),
-            "reachable": np.asarray(values["reachable"], dtype=bool), "alignment": ev.alignments(base)}
+    if labeller is None:
+        base = tip_axes(ev.solver, ev.plan, rotation, point)
+        sols: list[Any] = []
+    else:
+        base, sols, _ok = ev.legs(rotation, point)
+        sols = _labelled(ev, labeller, sols)
+    out: dict[str, Any] = {"det_A": values["det_A"], "discriminant": ev.discriminants(base),
+                           "reachable": np.asarray(values["reachable"], dtype=bool), "alignment": ev.alignments(base)}
+    if labeller is not None:
+        out["numeric"] = {k: sols[k] for k, _leg, _c in labeller.legs}
+    return out

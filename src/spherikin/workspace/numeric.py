@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +40,8 @@ SAME_TOL = 1e-7
 STARTS, ROUNDS, QUIET = 16, 40, 3
 #: Levenberg-Marquardt iterations per start.
 ITERATIONS = 200
+#: Gauss-Newton iterations of :func:`polish` (from a nearby solution).
+POLISH_ITERATIONS = 12
 
 
 @dataclass(frozen=True)
@@ -192,7 +195,7 @@ def _levenberg_marquardt(problem: _Problem, q: FloatArray) -> tuple[FloatArray, 
 
 
 def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None, point: FloatArray | None,
-                seed: int = 0, strict: bool = True) -> list[list[FloatArray]]:
+                seed: int = 0, strict: bool = True, angles: bool = False) -> list[list[Any]]:
     """Every pose of a numeric leg at each of B outputs (module docstring).
 
     Parameters
@@ -203,11 +206,14 @@ def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray |
         Raise where the output does not fix the leg; otherwise (the grid) keep the poses
         found where the leg is fixed, or where it is fixed at none of them (a self-motion of
         the leg: a singular output, as the rank truth says) the first one found.
+    angles : bool
+        Give each solution as (axes, q), q its tree angles (:func:`polish` continues it).
 
     Returns
     -------
     list (B) of list of ndarray, shape (J, 3)
-        Per output the axes of the leg's joints (the others NaN), ordered by their tree angles.
+        Per output the axes of the leg's joints (the others NaN), ordered by their tree angles
+        (with `angles`, pairs (axes, q)).
 
     Raises
     ------
@@ -224,7 +230,7 @@ def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray |
         q0 = np.zeros((n_out, 0))
         r, _ = whole.residual(q0, jacobian=False)
         ax = whole.leg_axes(q0)
-        return [[ax[b]] if np.linalg.norm(r[b]) <= 1e-9 else [] for b in range(n_out)]
+        return [[(ax[b], q0[b]) if angles else ax[b]] if np.linalg.norm(r[b]) <= 1e-9 else [] for b in range(n_out)]
     rng = np.random.default_rng(seed)
     found: list[list[tuple[FloatArray, FloatArray]]] = [[] for _ in range(n_out)]
     free: list[list[int]] = [[] for _ in range(n_out)]
@@ -265,7 +271,7 @@ def solve_batch(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray |
             fixed = [item for item, f in zip(found[o], free[o]) if f == 0]
             found[o] = fixed if fixed else found[o][:1]
         found[o].sort(key=lambda item: tuple(np.round(item[1], 9)))
-        out.append([ax for ax, _ in found[o]])
+        out.append([(ax, q) if angles else ax for ax, q in found[o]])
     return out
 
 
@@ -279,3 +285,72 @@ def numeric_solutions(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatA
     """
     return solve_batch(mech, plan, leg, None if rotation is None else np.asarray(rotation, float)[None],
                        None if point is None else np.asarray(point, float)[None], seed)[0]
+
+
+def polish(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None, point: FloatArray | None,
+           q0: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Continue solutions of a numeric leg: Gauss-Newton (the pseudo-inverse of the exact
+    Jacobian) from the tree angles q0 (B, n) at B outputs, at most
+    :data:`POLISH_ITERATIONS` steps, until the residual is below 1 % of
+    :data:`RESIDUAL_TOL` or the step below 1e-15.
+
+    Returns
+    -------
+    q : ndarray, shape (B, n)
+    axes : ndarray, shape (B, J, 3)
+        The leg's axes (the others NaN).
+    ok : ndarray of bool, shape (B,)
+        The residual is below :data:`RESIDUAL_TOL`.
+    """
+    tree = leg_tree(mech, leg, plan.kind)
+    problem = _Problem(mech, plan, leg, tree, rotation, point)
+    q = np.array(q0, dtype=float, copy=True).reshape(-1, problem.n)
+    r, jac = problem.residual(q)
+    cost = np.sum(r * r, axis=-1)
+    active = np.flatnonzero(np.isfinite(cost) & (cost > (0.01 * RESIDUAL_TOL) ** 2)) if problem.n else np.zeros(0, int)
+    for _ in range(POLISH_ITERATIONS):  # Gauss-Newton (least squares by the pseudo-inverse)
+        if not len(active):
+            break
+        assert jac is not None
+        step = -(np.linalg.pinv(jac[active]) @ r[active][..., None])[..., 0]
+        q[active] += step
+        rt, jt = problem.subset(active).residual(q[active])
+        assert jt is not None
+        r[active], jac[active] = rt, jt
+        cost[active] = np.sum(rt * rt, axis=-1)
+        active = active[np.isfinite(cost[active]) & (cost[active] > (0.01 * RESIDUAL_TOL) ** 2)
+                        & (np.max(np.abs(step), axis=-1) > 1e-15)]
+    return q, problem.leg_axes(q), np.sqrt(cost) <= RESIDUAL_TOL
+
+
+def leg_determinant(mech: Mechanism, plan: LegPlan, leg: Leg, rotation: FloatArray | None, point: FloatArray | None,
+                    q: FloatArray) -> FloatArray:
+    """The signed determinant of a numeric leg's closure Jacobian at its solutions q (B, n):
+    each closure u_1 - u_2 of two unit vectors is read in a right-handed tangent basis at
+    u_1 (two rows; the determinant does not depend on the basis chosen), and the rows of
+    every closure stacked give a square matrix where the output fixes the leg. It is 0
+    where the leg's solutions merge (its type I singularity); NaN where not square."""
+    tree = leg_tree(mech, leg, plan.kind)
+    problem = _Problem(mech, plan, leg, tree, rotation, point)
+    q = np.asarray(q, dtype=float).reshape(-1, problem.n)
+    r, jac = problem.residual(q)
+    assert jac is not None
+    m = r.shape[-1] // 3
+    if 2 * m != problem.n or m == 0:
+        return np.full(len(q), np.nan)
+    rows: list[FloatArray] = []
+    rot = problem.rotations(q)
+    for j in tree.chords:
+        carried = [rot[name] @ problem.axes0[j] for name in mech.joints[j].links if name in rot]
+        if point is not None and j in plan.tips:
+            carried.append(point)
+        u = carried[0]
+        for _other in carried[1:]:
+            k = len(rows) // 2
+            c = np.where(np.abs(u[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+            e1 = np.cross(u, c)
+            e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
+            e2 = np.cross(u, e1)
+            block = jac[:, 3 * k:3 * k + 3, :]
+            rows += [np.einsum("bi,bin->bn", e1, block), np.einsum("bi,bin->bn", e2, block)]
+    return np.asarray(np.linalg.det(np.stack(rows, axis=-2)))
