@@ -146,6 +146,30 @@ def test_sigint_during_design_resumes(tmp_path, reference):
     _resume_to_identical(DESIGN, out, reference["design"])
 
 
+def test_sigint_during_a_design_on_a_local_cluster_says_one_thing(tmp_path):
+    # the cluster's workers are stopped with the run, busy: their warnings (tasks
+    # cancelled, processes killed) are not the user's business; the file is whole
+    out = tmp_path / "out.nc"
+    args = ["design", "four-bar", "--dim", "crank=10:40:1", "--dim", "coupler=30:90:1", "--scheduler", "local"]
+    proc = _start(args, out)
+    _wait_for(lambda: out.exists() or proc.poll() is not None, timeout=300)  # computing on the cluster
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail("the interrupted run did not stop within 60 s")
+    assert "Traceback" not in err and "distributed." not in err and "WARNING" not in err, err
+    assert proc.returncode in (0, 130), err
+    if proc.returncode == 130:
+        assert "--resume" in err, err
+    with netCDF4.Dataset(out) as nc:
+        assert "computed" in nc.variables
+    assert not os.path.exists(f"{out}.lock")
+
+
 @pytest.mark.parametrize("kind", ["sweep", "design"])
 def test_a_second_run_on_the_same_file_is_refused(tmp_path, kind):
     args = SWEEP if kind == "sweep" else DESIGN

@@ -221,7 +221,16 @@ def dask_client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
     if isinstance(scheduler, Client):
         return scheduler, lambda: None
     if scheduler is None or scheduler == "local":
-        cluster = LocalCluster(dashboard_address=None)
+        import logging
+
+        # the HTTP server on a free port (with None it still tries 8787 and warns where
+        # another cluster holds it); the workers' warnings (the tasks cancelled, the
+        # processes stopped by a Ctrl-C) not printed, their errors printed
+        try:
+            cluster = LocalCluster(dashboard_address=":0", silence_logs=logging.ERROR)
+        except (OSError, RuntimeError, TimeoutError) as exc:  # its worker processes could not start
+            raise InputError(f"cannot start a LocalCluster on this machine ({exc})", "scheduler",
+                             value="local") from None
         client = Client(cluster)
 
         def close() -> None:
