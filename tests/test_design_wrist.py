@@ -137,7 +137,8 @@ def test_the_twist_of_a_90_degree_3rrr_is_a_torsion_of_the_agile_eye():
     """With equal cones and 90-degree arcs the platform twist moves only the home pose: the
     design of twist t is the Agile Eye (twist -120) and its torsion-0 slice about home is
     the Agile Eye's slice at torsion t + 120. Its GCI there is larger than at torsion 0 on
-    the default grid and on one nine times finer, so the GCI optimum is not at -120."""
+    the default grid and on one fifteen times finer (tilt in 1, azimuth in 2 degrees), so the
+    GCI optimum is not at -120."""
     eye = mechanism_from_dict(families.agile_eye())
     for twist in (-114.0, -126.0):
         row = dd.evaluate(spec(platform_twist=twist, branch=-1), ())

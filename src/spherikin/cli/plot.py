@@ -25,7 +25,7 @@ def _plot_package():  # type: ignore[no-untyped-def]
 
 @app.command("plot")
 def plot_command(
-    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep`, `map`, `design` or `workspace`.")],
+    mech: Annotated[str, typer.Argument(help=MECH_HELP + " Or a dataset (.nc) of `spherikin sweep`, `map`, `design`, `workspace` or `optimize --history` (its convergence and Pareto fronts).")],
     out: Annotated[Path, typer.Option(
         "--out", "-o", help="Output file; the format is its suffix: .png, .svg, .pdf; - writes PNG to standard output.")],
     input: Annotated[
