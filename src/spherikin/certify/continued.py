@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 from ..errors import InputError
 from ..kinematics.velocity import is_square
 from ..model import Mechanism
+from .boxes import split
 from .enclose import _flint, degree_ball
 from .loop import LoopSystem, Proof, krawczyk, loop_system, measures
 from .loop_witness import LoopSearcher
@@ -242,9 +243,7 @@ def pave_loop(pr: LoopPruner, whole: Box, width: float) -> tuple[list[Box], list
             pending.append((b, proof))
             continue
         if max(h - lo_ for lo_, h in b) > width:
-            from .pave import _split
-
-            for child in _split(b):
+            for child in split(b):
                 heapq.heappush(heap, (dist(child), next(counter), child))
         else:
             narrow.append(b)

@@ -35,6 +35,7 @@ fail, never pass).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -334,6 +335,27 @@ def _angles(sys: LoopSystem, qt: Sequence[Ball], sa: Mat, xm: Sequence[Ball], va
     return point
 
 
+#: pieces per varied input of the box over which the interval Jacobian is enclosed (their hull)
+_PIECES = 2
+
+
+def _pieces(box: Sequence[Ball], centre: Sequence[Ball], count: int) -> list[list[Jet]]:
+    """Taylor variables over each piece of a box cut in `count` along every side (the
+    whole box, about `centre`, where count is 1)."""
+    if count <= 1 or not box:
+        return [Jet.variables(list(box), list(centre))]
+    arb = _flint().arb
+    cuts = []
+    for b in box:
+        lo, hi = b.lower(), b.upper()
+        edges = [lo + (hi - lo) * arb(k) / count for k in range(count + 1)]
+        cuts.append([(edges[k].union(edges[k + 1]), (edges[k] + edges[k + 1]) / 2) for k in range(count)])
+    out = []
+    for combo in itertools.product(*cuts):
+        out.append(Jet.variables([c[0] for c in combo], [c[1].mid() for c in combo]))
+    return out
+
+
 def krawczyk(sys: LoopSystem, x_box: Sequence[Ball], x_mid: FloatArray, centre: FloatArray,
              inflation: int = 6) -> Proof | None:
     """The parametric Krawczyk test over the input box `x_box` (balls, radians).
@@ -381,19 +403,28 @@ def krawczyk(sys: LoopSystem, x_box: Sequence[Ball], x_mid: FloatArray, centre: 
 
     point = _angles(sys, qt, sa, xm, varied, x_box)
 
-    xd = Jet.variables([x_box[c] for c in varied], [xm[c] for c in varied])
-    f, _ = sys.residual(point([arb(0)] * n, xd))
-    step = [value(v) for v in _precondition(ya, f, n)]  # Y G(0, X)
+    pieces = _pieces([x_box[c] for c in varied], [xm[c] for c in varied], _PIECES)
+    step: list[Any] = []
+    for xp in pieces:  # Y G(0, X): the hull over the pieces
+        f, _ = sys.residual(point([arb(0)] * n, xp))
+        part = [value(v) for v in _precondition(ya, f, n)]
+        step = part if not step else [a.union(b) for a, b in zip(step, part)]
     rad = [float(s.abs_upper()) * 1.5 + 1e-14 for s in step]
     for _ in range(inflation):
         box = [_ball(-r, r) for r in rad]
-        _, m = sys.residual(point(box, xd), sys.free)
-        cols = [[m[k][c] for k in range(n)] for c in range(n)]
-        ym = [_precondition(ya, col, n) for col in cols]  # ym[c][r] = (Y M)[r][c]
-        imy = [[(1 if r == c else 0) - value(ym[c][r]) for c in range(n)] for r in range(n)]
+        imy: list[list[Any]] = []
+        for xp in pieces:  # I - Y dF/dq over each piece of X, their hull
+            _, m = sys.residual(point(box, xp), sys.free)
+            cols = [[m[k][c] for k in range(n)] for c in range(n)]
+            ym = [_precondition(ya, col, n) for col in cols]  # ym[c][r] = (Y M)[r][c]
+            part = [[(1 if r == c else 0) - value(ym[c][r]) for c in range(n)] for r in range(n)]
+            imy = part if not imy else [[a.union(b) for a, b in zip(ra, rb)] for ra, rb in zip(imy, part)]
         k = [-step[r] + sum((imy[r][c] * box[c] for c in range(n)), arb(0)) for r in range(n)]
+        beta = _inf_norm_upper(imy)
+        if beta >= 1.0:  # no regularity proof, and the next P (no narrower) would not give one
+            return None
         if all(bool(b.contains_interior(v)) for b, v in zip(box, k)):
-            regular = _inf_norm_upper(imy) < 1.0
+            regular = beta < 1.0
             return Proof(np.asarray(centre, dtype=float), np.asarray(x_mid, dtype=float), varied, shear,
                          box, k, regular)
         if not all(v.is_finite() for v in k):

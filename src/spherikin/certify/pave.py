@@ -35,6 +35,8 @@ from ..errors import InputError
 from ..model import Mechanism
 from ..position.closed_form import dyad_plan
 from ..sweeps.poser import Poser
+from .boxes import split as _split
+from .boxes import width as _width
 from .continued import LoopPruner, check_loop, pave_loop
 from .enclose import check_certifiable, enclose
 from .witness import Searcher
@@ -164,26 +166,6 @@ class _Pruner:
     def witness(self, box: Box) -> dict[str, float] | None:
         """:meth:`witnesses` of one box."""
         return self.witnesses([box])[0]
-
-
-def _split(box: Box, side: int | None = None) -> tuple[Box, Box]:
-    """Halve `box` across `side`; by default, or where that side is already narrower than
-    a quarter of the widest, across the widest side."""
-    widths = [hi - lo for lo, hi in box]
-    k = int(np.argmax(widths))
-    if side is not None and widths[side] >= 0.25 * widths[k]:
-        k = side
-    lo, hi = box[k]
-    mid = 0.5 * (lo + hi)
-    left = list(box)
-    right = list(box)
-    left[k] = (lo, mid)
-    right[k] = (mid, hi)
-    return tuple(left), tuple(right)
-
-
-def _width(box: Box) -> float:
-    return max(hi - lo for lo, hi in box)
 
 
 def _check_box(mech: Mechanism, box: Mapping[str, Sequence[float]], argument: str) -> tuple[tuple[str, ...], Box]:
