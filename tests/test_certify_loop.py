@@ -175,14 +175,17 @@ def test_free_boxes_end_where_the_sweep_locates_the_pose(crossing: tuple) -> Non
 @pytest.fixture(scope="module")
 def pavings(eye: spherikin.Mechanism, crossing: tuple) -> list[tuple[spherikin.Mechanism, object, dict]]:
     home = certify(eye, {"A1": (-10.0, 10.0), "A2": (-10.0, 10.0)}, held={"A3": 5.0}, min_width=1.0)
-    return [(eye, home, {"A3": 5.0}), (eye, crossing[1], HELD)]
+    rrp = spherikin.load_mechanism("3-rrp")
+    both = certify(rrp, {"A1": (-3.0, 3.0), "A2": (-3.0, 3.0)}, types=["I", "II"], min_width=1.0)
+    assert both.verdict == "free"
+    return [(eye, home, {"A3": 5.0}), (eye, crossing[1], HELD), (rrp, both, {})]
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.data())
 def test_no_pose_in_a_free_box_is_type_ii(pavings: list, data: st.DataObject) -> None:
     """Poses of the numeric position analysis (the file's branch, continued from home)
-    sampled in free boxes are not of type II by the rank truth."""
+    sampled in free boxes are not of the types certified by the rank truth."""
     mech, cert, held = data.draw(st.sampled_from(pavings))
     box = data.draw(st.sampled_from(cert.free))
     point = dict(held)
@@ -191,7 +194,8 @@ def test_no_pose_in_a_free_box_is_type_ii(pavings: list, data: st.DataObject) ->
     vec = np.radians([point.get(n, 0.0) for n in mech.inputs])
     axes = Poser(mech).poses(vec[None])[0]
     assert np.all(np.isfinite(axes))
-    assert int(analyze_poses(mech, axes, engine="numpy")["type"][0]) not in (2, 3)
+    code = int(analyze_poses(mech, axes, engine="numpy")["type"][0])
+    assert code not in (2, 3) and ("I" not in cert.types or code != 1)
 
 
 # ------------------------------------------------------------------ the command line

@@ -97,8 +97,9 @@ class LoopPruner:
             lo[k], hi[k] = a, b
         return lo, hi
 
-    def _test(self, lo: FloatArray, hi: FloatArray, guess: FloatArray) -> Proof | None:
-        """The Krawczyk test over [lo, hi] (degrees, every input) with the requested measures."""
+    def _test(self, lo: FloatArray, hi: FloatArray, guess: FloatArray, measure: bool = True) -> Proof | None:
+        """The Krawczyk test over [lo, hi] (degrees, every input), with the requested
+        measures unless `measure` is False (the path to the box needs only the branch)."""
         self.tests += 1
         mid = 0.5 * (lo + hi)
         x_mid = np.radians(mid)
@@ -109,7 +110,7 @@ class LoopPruner:
         proof = krawczyk(self.sys, balls, x_mid, centre)
         if proof is None or not proof.regular:
             return None
-        if "I" in self.types:
+        if measure and "I" in self.types:
             f_i, _ = measures(self.sys, proof, balls, ("I",))
             if f_i is None or not (f_i > 0 or f_i < 0):
                 return None
@@ -193,7 +194,7 @@ class LoopPruner:
             t1 = min(1.0, t0 + step)
             a, b = t0 * target, t1 * target
             plo, phi = np.minimum(a, b), np.maximum(a, b)
-            proof = self._test(plo, phi, self.guess(0.5 * (a + b)))
+            proof = self._test(plo, phi, self.guess(0.5 * (a + b)), measure=False)
             if proof is not None and self.join(plo, phi, proof):
                 t0, step = t1, step * 1.5
                 continue
