@@ -222,7 +222,10 @@ def test_coincident_antipodal_and_zero_arc_axes(case: str, tmp_path: Path, capsy
     assert truth.type == EXPECTED_TYPE[case]  # the independent truth agrees with the hand analysis
     status, cli, _ = analyze_cli(write(mech, tmp_path / "m.yaml"), capsys)
     assert status == 0
-    assert cli == strict_json(json.dumps(data))  # the CLI prints the same, strictly valid
+    # the CLI prints the same (its NumPy reference: both engines checked), strictly valid
+    assert cli == strict_json(json.dumps(analyze_pose(mech, engine="numpy").as_dict()))
+    check_against_truth(mech, cli)
+    assert cli["singularity"]["type"] == data["singularity"]["type"]
 
 
 def test_frame_pivots_coincident_ratio_is_one_and_flagged() -> None:

@@ -21,9 +21,11 @@ reachable takes its closed form at once (:mod:`spherikin.backends.single_solve`)
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -37,8 +39,8 @@ from .backends.reference import (
     multi_dof_kernel,
     single_dof_kernel,
 )
-from .checks import check_arguments, check_poses, check_tol  # noqa: F401  (check_tol: spherikin.analysis.check_tol)
-from .errors import InputError, SpherikinError
+from .checks import check_arguments, check_engine, check_poses, check_tol  # noqa: F401  (check_tol: spherikin.analysis.check_tol)
+from .errors import SpherikinError
 from .kinematics.angles import PoseAngles, point_paths, pose_angles
 from .kinematics.grashof import GrashofClass, four_bar_grashof, grashof_of_arcs
 from .kinematics.poles import InstantPoles, instant_poles, kennedy_poles
@@ -203,25 +205,16 @@ def analyze_pose(mech: Mechanism, axes: FloatArray | None = None, tol: float = T
     (1, 'none')
     """
     check_arguments(mech, tol)  # the public boundary: a Mechanism, a positive tol
-    if engine not in ("auto", "compiled", "numpy"):
-        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
+    check_engine(engine)
     if engine != "numpy" and _compiled_available():
         return _analyze_compiled(mech, axes, tol)
     return _analyze_reference(mech, axes, tol)
 
 
+@lru_cache(maxsize=1)
 def _compiled_available() -> bool:
-    """Whether numba is installed, without importing it (the compiled kernels import it
-    on their first use: a process that analyses with ``engine="numpy"`` never does)."""
-    global _HAVE_COMPILED
-    if _HAVE_COMPILED is None:
-        import importlib.util
-
-        _HAVE_COMPILED = importlib.util.find_spec("numba") is not None
-    return _HAVE_COMPILED
-
-
-_HAVE_COMPILED: bool | None = None
+    """Whether numba is installed, not imported (``engine="numpy"`` never imports it)."""
+    return importlib.util.find_spec("numba") is not None
 
 
 def _analyze_reference(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
@@ -258,7 +251,6 @@ def _analyze_reference(mech: Mechanism, axes: FloatArray | None, tol: float) -> 
 def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> PoseAnalysis:
     """analyze_pose by the compiled kernels of :mod:`spherikin.backends.single`."""
     from .backends import single as single_pose
-
     sp = single_pose.single_plan(mech)
     plan = sp.plan
     if axes is None:
@@ -312,7 +304,6 @@ def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: floa
     """The SingleDofResult of a kernel's result vector (`v`: it as a list, where the caller has it)."""
     v = res.tolist() if v is None else v
     from .backends import single as o
-
     sub = tables.sub
     poles = {name: None if math.isnan(v[3 * t]) else res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
     return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,
@@ -341,9 +332,7 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
     tol : float
         Tolerance of the singularity conditions.
     engine : {"auto", "compiled", "numpy"}
-        As for :func:`analyze_pose`; ``"numpy"`` also solves the inputs without the
-        compiled closed form, so that numba is never imported (``spherikin analyze``: one
-        pose per process, where loading the compiled kernels costs more than the analysis).
+        As for :func:`analyze_pose` (``"numpy"``: numba is not imported, as by ``spherikin analyze``).
 
     Returns
     -------
@@ -366,16 +355,15 @@ def analyze(mech: Mechanism, inputs: Mapping[str, float] | None = None, *, tol: 
     'none'
     """
     check_arguments(mech, tol)
-    if engine not in ("auto", "compiled", "numpy"):
-        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
+    check_engine(engine)
     axes = None
     if inputs:
         # a single dyad's path proved inside gives the closed form at once; the continuation
         # otherwise (and its errors)
         if engine != "numpy" and _compiled_available():
-            from .backends import single_solve
+            from .backends.single_solve import solve
 
-            axes = single_solve.solve(mech, inputs)
+            axes = solve(mech, inputs)
         if axes is None:
             axes = solve_inputs(mech, inputs)
     return analyze_pose(mech, axes, tol, engine=engine)

@@ -68,6 +68,7 @@ __all__ = [
     "RESERVED_PREFIXES",
     "check_arguments",
     "check_counts",
+    "check_engine",
     "check_joint",
     "check_mechanism",
     "check_poses",
@@ -393,6 +394,18 @@ def _expanded(node: yaml.Node, sizes: dict[int, int]) -> int:
 
 
 # ---------------------------------------------------------------------- the public calls
+def check_engine(engine: str) -> str:
+    """`engine` if it is one of the analysis engines ("auto", "compiled", "numpy").
+
+    Raises
+    ------
+    InputError
+    """
+    if engine not in ("auto", "compiled", "numpy"):
+        raise InputError(f"expected 'auto', 'compiled' or 'numpy', got {engine!r}", "engine")
+    return engine
+
+
 def check_tol(tol: float) -> float:
     """`tol` if it is a positive finite number.
 
