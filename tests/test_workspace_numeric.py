@@ -56,8 +56,8 @@ def test_the_numeric_grid_equals_the_closed_form_grid(tmp_path):
     spec_n = workspace_spec(WRIST, tilt=(0, 60, 15), azimuth=(-180, 180, 60), torsion=10, method="numeric")
     assert len(spec_n.modes) == 8 and spec_n.home is not None
     closed = run_workspace(WRIST, spec_c, tmp_path / "c.nc", curves=False)
-    numeric = run_workspace(WRIST, spec_n, tmp_path / "n.nc")
-    assert numeric.attrs["curve_method"] == "none" and numeric.attrs["free_method"] == "grid"
+    numeric = run_workspace(WRIST, spec_n, tmp_path / "n.nc", curves=False)
+    assert numeric.attrs["curve_method"] == "none" and numeric.attrs["free_method"] == "rays"
     ic, inn = inputs_of(closed, WRIST), inputs_of(numeric, WRIST)
     kc, kn = closed["condition_number"].values, numeric["condition_number"].values
     assert closed["reachable"].values.any() and (~closed["reachable"].values).any()

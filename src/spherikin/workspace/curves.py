@@ -255,7 +255,8 @@ def trace_all(ev: Evaluator, spec: WorkspaceSpec, seeds: Sequence[Seed],
         refresh = None
         g: Callable[[FloatArray], float]
         if seed.kind == "II" and seed.start is not None:  # numeric legs: continued along the curve
-            traced = TracedDetA(ev, spec.modes[seed.mode], charts.to_chart, charts.to_plane(np.asarray(seed.a)),
+            traced = TracedDetA(ev, spec.modes[seed.mode], charts.to_chart, charts.inside,
+                                charts.to_plane(np.asarray(seed.a)),
                                 *seed.start)
             g, refresh = traced, traced.refresh
         else:

@@ -6,19 +6,19 @@ A working mode of a mechanism whose legs are solved numerically is one solution 
 of each such leg is **continued**: Gauss-Newton from the tree angles it has at the nearby
 output (:func:`~spherikin.workspace.numeric.polish`), accepted where the residual is
 below :data:`~spherikin.workspace.numeric.RESIDUAL_TOL` and no joint axis of the leg moved
-more than :data:`JUMP` (else the solution is lost there: the leg folds, or the start was
-too far to stay on it). Dyads solved in closed form take the mode's sign.
+more than :data:`JUMP` (else the step is halved, up to 40 times, on a ray; the solution
+is lost where it does not converge: the leg folds). Dyads solved in closed form take the mode's sign.
 
 * **Type II curves**: det A of the mode's pose at an output, the pose continued from the
   last point of the curve (or its seed, the grid sample where the curve's seed edge
   starts), is the signed function :func:`~spherikin.sweeps.curves.trace_curve` follows.
 * **The free region**: 360 rays from home, each mode's solution at home (carried from the
-  file's output) continued outwards at the grid's radial step; on each ray the first
-  change of the signs of det A, of the dyads' discriminants and of the numeric legs'
-  closure determinants (:func:`~spherikin.workspace.numeric.leg_determinant`), or the loss
+  file's output) continued outwards at the grid's radial step (at most :data:`MARCH_STEP`); on each ray the first
+  change of the signs of det A, of the closed-form dyads' discriminants and of the numeric
+  legs' closure determinants (:func:`~spherikin.workspace.numeric.leg_determinant`), or the loss
   of the solution, is located by bisection (to 1e-15 rad), each half continued from the
-  side that keeps the signs; about each ray whose radius is a local minimum the bearing is
-  refined (a bracket of 9 bearings shrunk 4-fold 8 times, to about 3e-7 rad: the radius,
+  side that keeps the signs; about each ray whose radius is a strict local minimum (up to
+  :data:`REFINED`, within a ray's spacing of the smallest) the bearing is refined (a bracket of 9 bearings shrunk 4-fold 8 times, to about 3e-7 rad: the radius,
 smooth at its minimum, is then within about 1e-13 of it).
 """
 
@@ -42,6 +42,10 @@ FloatArray = NDArray[np.float64]
 #: A continued solution is lost where a joint axis of the leg moves more than this (the
 #: sup norm of the axes' change) from the start.
 JUMP = 0.5
+#: The rays' largest continuation step, degrees (the grid's radial step where smaller).
+MARCH_STEP = 2.0
+#: The local minima over the bearing refined per mode, at most (the smallest first).
+REFINED = 8
 
 
 class ModeFollower:
@@ -69,6 +73,7 @@ class ModeFollower:
         ev = self.ev
         base = tip_axes(ev.solver, ev.plan, rotation, point)
         ok = np.ones(base.shape[0], dtype=bool)
+        self.jumped = np.zeros(base.shape[0], dtype=bool)  # converged, but a leg moved more than JUMP
         out = base.copy()
         new_q, new_ax = {}, {}
         for k, leg in enumerate(ev.plan.legs):
@@ -77,6 +82,7 @@ class ModeFollower:
                 js = list(leg.joints)
                 with np.errstate(invalid="ignore"):
                     moved = np.max(np.abs(ax[:, js] - ref[k][:, js]), axis=(-1, -2))
+                self.jumped |= good & ~(moved <= JUMP)
                 good &= moved <= JUMP
                 ok &= good
                 new_q[k], new_ax[k] = qk, ax
@@ -98,18 +104,19 @@ class ModeFollower:
 
     def signs(self, rotation: FloatArray | None, point: FloatArray | None, poses: FloatArray,
               q: dict[int, FloatArray], ok: NDArray[np.bool_]) -> FloatArray:
-        """(B, 1 + L): the signs of det A, and per leg of its discriminant (a dyad) or its
-        closure determinant (a numeric leg that is not a dyad); 0 where undefined."""
+        """(B, 1 + L): the signs of det A, and per leg of its closure determinant (solved
+        numerically: 0 where its solutions meet, or where it moves with the output fixed) or
+        its discriminant (a dyad in closed form); 0 where undefined."""
         ev = self.ev
         det_a, _ = leg_matrices(ev.mech, ev.plan, poses)
         cols = [det_a]
         base = tip_axes(ev.solver, ev.plan, rotation, point)
         disc = ev.discriminants(base)
         for k, leg in enumerate(ev.plan.legs):
-            if leg.kind == "dyad":
-                cols.append(disc[:, k])
-            elif k in self.numeric:
+            if k in self.numeric:
                 cols.append(leg_determinant(ev.solver, ev.plan, leg, rotation, point, q[k]))
+            elif leg.kind == "dyad":
+                cols.append(disc[:, k])
             else:
                 cols.append(np.zeros(len(poses)))
         s = np.sign(np.nan_to_num(np.stack(cols, axis=-1), nan=0.0))
@@ -138,9 +145,10 @@ class TracedDetA:
     or the last curve point's (:meth:`refresh`)."""
 
     def __init__(self, ev: Evaluator, branch: Sequence[int], to_chart: Callable[[FloatArray], FloatArray],
-                 plane: FloatArray, q: dict[int, FloatArray], ax: dict[int, FloatArray]) -> None:
+                 inside: Callable[[FloatArray], bool], plane: FloatArray, q: dict[int, FloatArray],
+                 ax: dict[int, FloatArray]) -> None:
         self.follow = ModeFollower(ev, branch)
-        self.to_chart = to_chart
+        self.to_chart, self.inside = to_chart, inside
         self.matrices = has_leg_matrices(ev.mech, ev.plan)
         self.refs = [(np.asarray(plane, float), q, ax)]  # the seed's, then the last point's
 
@@ -150,6 +158,8 @@ class TracedDetA:
     def solve(self, plane: FloatArray) -> tuple[float, dict[int, FloatArray], dict[int, FloatArray]] | None:
         _p, q, ax = self._nearest(plane)
         chart = self.to_chart(np.asarray(plane, float))
+        if not self.inside(chart):  # outside the grid's ranges (as the closed form's function)
+            return None
         rotation, point = self.follow.ev.targets(np.array([chart[0]]), np.array([chart[1]]))
         poses, nq, nax, ok = self.follow.at(rotation, point, {k: v[None] for k, v in q.items()},
                                             {k: v[None] for k, v in ax.items()})
@@ -189,19 +199,40 @@ def _march(follow: ModeFollower, ref_sign: FloatArray, q0: dict[int, FloatArray]
     live = np.arange(n)
     lo = np.full(n, radii[0])
 
-    def step(idx: NDArray[np.intp], r: FloatArray) -> tuple[NDArray[np.bool_], dict[int, FloatArray],
-                                                              dict[int, FloatArray]]:
-        rotation, point = follow.targets(r, beta[idx])
-        poses, nq, nax, ok = follow.at(rotation, point, {k: v[idx] for k, v in q.items()},
-                                       {k: v[idx] for k, v in ax.items()})
-        same = ok & np.all(follow.signs(rotation, point, poses, nq, ok) == ref_sign, axis=-1)
-        return same, nq, nax
+    def step(idx: NDArray[np.intp], r0: FloatArray, r1: FloatArray) -> tuple[NDArray[np.bool_], dict[int, FloatArray],
+                                                                            dict[int, FloatArray]]:
+        """Continue rays idx from radius r0 (their state) to r1; a step on which a leg's
+        axes move more than JUMP is halved (up to 40 times) rather than taken."""
+        cq = {k: v[idx].copy() for k, v in q.items()}
+        cax = {k: v[idx].copy() for k, v in ax.items()}
+        cur, tgt = np.array(r0, dtype=float), np.array(r1, dtype=float)
+        same = np.zeros(len(idx), dtype=bool)
+        pending = np.arange(len(idx))
+        for _ in range(40):
+            if not len(pending):
+                break
+            rotation, point = follow.targets(tgt[pending], beta[idx[pending]])
+            poses, nq, nax, ok = follow.at(rotation, point, {k: v[pending] for k, v in cq.items()},
+                                           {k: v[pending] for k, v in cax.items()})
+            good = ok & np.all(follow.signs(rotation, point, poses, nq, ok) == ref_sign, axis=-1)
+            adv = pending[good]
+            for k, qk in cq.items():
+                qk[adv], cax[k][adv] = nq[k][good], nax[k][good]
+            cur[adv] = tgt[adv]
+            arrived = adv[tgt[adv] >= r1[adv]]
+            same[arrived] = True
+            onward = adv[tgt[adv] < r1[adv]]
+            tgt[onward] = r1[onward]
+            halve = pending[~good & follow.jumped]
+            tgt[halve] = 0.5 * (cur[halve] + tgt[halve])
+            pending = np.concatenate([onward, halve])
+        return same, cq, cax
 
     hits, brackets = [], []
     for r in radii[1:]:
         if not len(live):
             break
-        same, nq, nax = step(live, np.full(len(live), r))
+        same, nq, nax = step(live, lo[live], np.full(len(live), r))
         hits.append(live[~same])
         brackets.append(np.full(int((~same).sum()), r))
         keep = same
@@ -214,7 +245,7 @@ def _march(follow: ModeFollower, ref_sign: FloatArray, q0: dict[int, FloatArray]
         a, b = lo[hit].copy(), np.concatenate(brackets)
         for _ in range(52):
             mid = 0.5 * (a + b)
-            s_mid, mq, max_ = step(hit, mid)
+            s_mid, mq, max_ = step(hit, a, mid)
             a, b = np.where(s_mid, mid, a), np.where(s_mid, b, mid)
             for k, qk in q.items():  # continue from the side kept
                 qk[hit[s_mid]], ax[k][hit[s_mid]] = mq[k][s_mid], max_[k][s_mid]
@@ -230,7 +261,7 @@ def numeric_free_radius(ev: Evaluator, spec: WorkspaceSpec, home: dict[int, list
     points are not included (the caller takes the smaller)."""
     polar = ev.plan.kind == "orientation"
     top = math.radians(spec.radial.stop if polar else 180.0)
-    step = math.radians(spec.radial.step)
+    step = math.radians(min(spec.radial.step, MARCH_STEP))
     radii = np.arange(0.0, top + 1e-12, step)
     if radii[-1] < top - 1e-12:
         radii = np.append(radii, top)
@@ -254,8 +285,10 @@ def numeric_free_radius(ev: Evaluator, spec: WorkspaceSpec, home: dict[int, list
         q0, ax0 = {k: v[0] for k, v in nq.items()}, {k: v[0] for k, v in nax.items()}
         radius = _march(follow, ref, q0, ax0, radii, bearings)
         best = float(radius.min())
-        low = (radius <= np.roll(radius, 1)) & (radius <= np.roll(radius, -1)) & (radius < top)
-        for k in np.flatnonzero(low & (radius <= radius.min() + span)):
+        left, right = np.roll(radius, 1), np.roll(radius, -1)
+        low = (radius <= left) & (radius <= right) & ((radius < left) | (radius < right)) & (radius < top)
+        candidates = np.flatnonzero(low & (radius <= radius.min() + span))
+        for k in candidates[np.argsort(radius[candidates])][:REFINED]:  # a plateau has nothing to refine
             lo_b, hi_b = bearings[k] - span, bearings[k] + span
             for _ in range(8):  # a bracket of 9 bearings, shrunk about its smallest radius
                 bs = np.linspace(lo_b, hi_b, 9)
