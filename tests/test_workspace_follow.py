@@ -119,7 +119,7 @@ def to_polyline(p: np.ndarray, line: np.ndarray) -> np.ndarray:
 
 
 def test_traced_type_ii_points_of_numeric_legs_satisfy_det_a_zero(traced):
-    closed, numeric, _k, branch = traced
+    _closed, numeric, _k, branch = traced
     assert json.loads(numeric.attrs["curves_traced"])["II"] == "continuation"
     curves = curve_points(numeric, "II")
     assert curves and sum(len(c) for c in curves) > 20

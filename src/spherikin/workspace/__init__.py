@@ -9,6 +9,8 @@ legs
     The legs (chains from the output's reference to the output) and their closed-form poses.
 numeric
     The numeric solve of the other legs, batched over outputs (``ik`` and the grid).
+labels
+    The numeric legs' labels carried over the grid, so that a label is one solution.
 jacobian
     The output Jacobian J, its condition number, the parallel and serial Jacobians A, B.
 ik
@@ -18,13 +20,15 @@ grid
     working mode's poses and measures, batched per block of rows.
 scalar
     The same closed forms at one output in plain floats (the functions curves are traced on).
+follow
+    Numeric legs continued: a mode's det A along a curve, the free region by rays.
 curves
     The type I and II curves by continuation, self-motion points, the largest singularity-free
     region about home.
 dataset
     The workspace file (streamed NetCDF), its summary (fractions, free tilt, GCI).
 
-Imports run one way: coords, legs <- numeric, jacobian <- ik <- grid <- scalar <- curves <- dataset.
+Imports run one way: coords, legs <- numeric, jacobian <- ik, labels <- grid <- scalar, follow <- curves <- dataset.
 """
 
 from .coords import Orientation, OutputFrame, output_frame, requested

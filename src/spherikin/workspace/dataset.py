@@ -16,8 +16,8 @@ Summary, per working mode:
 * ``largest_free_tilt`` (a point output: ``largest_free_radius``): the largest r such that
   every output closer than r to home is reachable and on no singularity curve
   (:func:`~spherikin.workspace.curves.largest_free_radius`), degrees; where legs are solved
-  numerically (no curves), the distance from home of the nearest sample that is not
-  reachable or singular by the rank truth (``free_method`` "grid"); with
+  numerically, the rays continue the mode's solutions
+  (:func:`~spherikin.workspace.follow.numeric_free_radius`); with
   ``largest_free_tilt_lower_bound`` true where nothing bounds it within the grid (the
   value is then the grid's extent, and the true one is at least that);
 * ``gci``, the global conditioning index of Gosselin and Angeles: the mean of 1/kappa over
@@ -163,10 +163,8 @@ class WorkspaceFile(GridFile):
 class _Sums:
     """The summary's sums per mode, accumulated block by block."""
 
-    def __init__(self, n_modes: int, limit: float, distance: Callable[[slice], FloatArray]) -> None:
+    def __init__(self, n_modes: int, limit: float) -> None:
         self.limit = limit
-        self.distance = distance  # of each sample of rows from home (r, n_az), radians
-        self.nearest_bad = np.full(n_modes, np.inf)
         self.ill = np.zeros(n_modes)
         self.samples = 0
         self.reachable = np.zeros(n_modes, dtype=np.int64)
@@ -181,10 +179,6 @@ class _Sums:
         kappa = values["condition_number"]
         self.samples += reach.shape[0] * reach.shape[1]
         self.reachable += reach.sum(axis=(0, 1))
-        bad = ~reach | (values["type"] > 0)
-        dist = np.broadcast_to(self.distance(rows)[..., None], bad.shape)
-        if bad.size:
-            self.nearest_bad = np.minimum(self.nearest_bad, np.where(bad, dist, np.inf).min(axis=(0, 1)))
         inv = np.where(reach & np.isfinite(kappa) & (kappa > 0), 1.0 / np.where(kappa > 0, kappa, 1.0), 0.0)
         w = np.broadcast_to(weights[:, None, None], reach.shape) * reach
         with np.errstate(invalid="ignore"):
@@ -270,9 +264,8 @@ def _run(mech: Mechanism, spec: WorkspaceSpec, path: str, curves: bool, rows_per
         grid.discard()
         return open_dataset(path)
     radial = np.radians(spec.radial.degrees)
-    azimuth = np.radians(spec.azimuth.degrees)
     weights = np.abs(np.sin(radial)) if ev.plan.kind == "orientation" else np.cos(radial)
-    sums = _Sums(n_modes, spec.condition_limit, lambda block: _distance(ev, radial[block], azimuth))
+    sums = _Sums(n_modes, spec.condition_limit)
     seeds: list[Seed] = []
     candidates: list[Any] = []
     trace = curves
@@ -328,23 +321,6 @@ def curves_traced(ev: Evaluator, trace: bool) -> dict[str, Any]:
     kind_ii = "none" if not (trace and matrices) else "closed_form" if ev.closed_form else "continuation"
     return {"II": kind_ii,
             "I": {str(leg.number): "discriminant" if trace and leg.kind == "dyad" else "none" for leg in ev.plan.legs}}
-
-
-def _distance(ev: Evaluator, radial: FloatArray, azimuth: FloatArray) -> FloatArray:
-    """Each sample's distance from home (r, n_az), radians: its tilt, or a point's arc from
-    its file position (cos d = cos el cos az)."""
-    if ev.plan.kind == "orientation":
-        return np.broadcast_to(np.abs(radial)[:, None], (len(radial), len(azimuth)))
-    return np.asarray(np.arccos(np.clip(np.cos(radial)[:, None] * np.cos(azimuth)[None, :], -1.0, 1.0)))
-
-
-def _grid_extent(ev: Evaluator, spec: WorkspaceSpec) -> float:
-    """The largest radius about home the grid covers, degrees (a point output: the disc
-    |az|, |el| <= r lies in the grid's ranges; 0 where home is outside)."""
-    if ev.plan.kind == "orientation":
-        return float(spec.radial.stop)
-    lo_e, hi_e, lo_a, hi_a = spec.radial.start, spec.radial.stop, spec.azimuth.start, spec.azimuth.stop
-    return max(0.0, min(-lo_e, hi_e, -lo_a, hi_a))
 
 
 def _mode_vars(ev: Evaluator, spec: WorkspaceSpec, sums: _Sums, free: list[float],
