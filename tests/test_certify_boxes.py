@@ -275,6 +275,27 @@ def test_around_orientation_against_the_workspace_free_tilt(tmp_path: Path) -> N
     assert not np.isin(analyze_poses(mech, inside, engine="numpy")["type"], (2, 3)).any()
 
 
+def test_around_orientation_of_types_i_and_ii(tmp_path: Path) -> None:
+    """Against types I and II together the 3-RRP's tilt is proved free to 15 degrees (the
+    type I measure from the signed det(W) of its three inputs; det(W^T W) itself left it
+    undecided from 14 degrees), and the float det(W) changes sign nowhere below it; the
+    orientations inside are neither type I nor II by the rank truth."""
+    from spherikin.certify.orient import _Chart, certify_orientation
+    from spherikin.kinematics.velocity import output_velocities
+
+    mech = spherikin.load_mechanism("3-rrp")
+    res = certify_orientation(mech, types=("I", "II"), min_width=1.0, max_tilt=15.0)
+    assert res.radius == 15.0 and res.limit == "search"
+    chart = _Chart(mech, res.torsion, res.mode, ("I", "II"))
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([res.radius * np.sqrt(rng.uniform(0, 1, 400)), rng.uniform(-180, 180, 400)])
+    inside = chart.poses(pts)
+    assert np.all(np.isfinite(inside))
+    assert not np.isin(analyze_poses(mech, inside, engine="numpy")["type"], (1, 2, 3)).any()
+    det_w = np.linalg.det(output_velocities(mech, inside))
+    assert np.all(det_w < 0) or np.all(det_w > 0)
+
+
 def _chart_poses(mech: spherikin.Mechanism, res: object) -> np.ndarray:
     from spherikin.certify.orient import _Chart
 

@@ -12,7 +12,9 @@ negative the dyad closes nowhere in the box; otherwise the box is mixed.
 From the enclosed axes, :func:`enclose` encloses the type II measure det([C; E]) and the
 type I measure det(W^T W), W = Omega [x_1 .. x_n] with the cofactor vectors x_i (the
 float twins are :func:`spherikin.kinematics.velocity.type_ii_measure` and
-:func:`spherikin.kinematics.velocity.output_velocities`). No float evaluation enters an
+:func:`spherikin.kinematics.velocity.output_velocities`); for three inputs W is square and
+det(W^T W) is enclosed as the square of the enclosure of the signed det(W), which is
+narrower (it crosses zero where the square only touches it). No float evaluation enters an
 enclosure: the file's axes are taken as exact numbers and normalised in Arb.
 """
 
@@ -342,9 +344,17 @@ def _measures(mech: Mechanism, axes: list[Vec], kinds: Sequence[str]) -> tuple[B
         n = len(w_cols)
         if n == 1:
             f_i = _sq(w_cols[0][0]) + _sq(w_cols[0][1]) + _sq(w_cols[0][2])
+        elif n == 3:  # W square: det(W^T W) = det(W)^2, from the signed det(W) (narrower)
+            f_i = _square(value(tight(_det([[w_cols[c][r] for c in range(3)] for r in range(3)]))))
         else:
             f_i = _det([[_dot(w_cols[r], w_cols[s]) for s in range(n)] for r in range(n)])
     return f_i, f_ii
+
+
+def _square(x: Ball) -> Ball:
+    """An enclosure of the squares of the ball x: [min |x|^2, max |x|^2]."""
+    lo, hi = x.abs_lower(), x.abs_upper()
+    return (lo * lo).union(hi * hi)
 
 
 def enclose(mech: Mechanism, plan: DyadPlan, box: Sequence[tuple[float, float]], signs: Sequence[float],
