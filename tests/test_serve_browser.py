@@ -96,7 +96,7 @@ def _analyze_json(capsys, mech: str, inputs: dict[str, float]) -> dict:
     from spherikin.cli import main
 
     capsys.readouterr()
-    args = ["analyze", mech, "--json"] + [a for n, v in inputs.items() for a in ("--input", f"{n}={v!r}")]
+    args = ["analyze", mech, "--json", "--engine", "compiled"] + [a for n, v in inputs.items() for a in ("--input", f"{n}={v!r}")]
     assert main(args) == 0
     return json.loads(capsys.readouterr().out)
 
