@@ -82,7 +82,9 @@ def convergence_figure(ds: Any, fig: Figure | None = None) -> Figure:
     ax.set_xlabel("design evaluated")
     ax.set_ylabel(f"{name}{units}")
     ax.set_title(f"{ds.attrs.get('family', '')}: optimisation of {name}", fontsize=11)
-    fig.colorbar(sc, ax=ax, label="generation")
+    from matplotlib.ticker import MaxNLocator
+
+    fig.colorbar(sc, ax=ax, label="generation", ticks=MaxNLocator(integer=True))
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, alpha=0.3)
     k = int(np.argmin(np.asarray(ds["score"].values, float))) if "score" in ds and n else None
