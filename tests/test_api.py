@@ -16,6 +16,7 @@ import pytest
 import xarray as xr
 
 import spherikin
+from compare import same_json
 from spherikin import geometry
 from spherikin.cli import main
 from spherikin.spec import builtin_names
@@ -51,23 +52,7 @@ def test_analyze_as_dict_is_the_cli_json(name: str, capsys: pytest.CaptureFixtur
         assert main(["analyze", name, "--json", "--engine", "compiled", *argv]) == 0
         compiled = json.loads(capsys.readouterr().out)
         assert compiled == json.loads(json.dumps(spherikin.analyze(mech, inputs).as_dict()))
-        _same_to_rounding(cli, compiled, name)
-
-
-def _same_to_rounding(a: object, b: object, where: str) -> None:
-    """Equal structure, equal strings, booleans and integers, floats within 1e-9."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and a.keys() == b.keys(), where
-        for k in a:
-            _same_to_rounding(a[k], b[k], f"{where}.{k}")
-    elif isinstance(a, list):
-        assert isinstance(b, list) and len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
-            _same_to_rounding(x, y, f"{where}[{i}]")
-    elif isinstance(a, float) and not isinstance(b, bool):
-        assert isinstance(b, (int, float)) and math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), (where, a, b)
-    else:
-        assert a == b, (where, a, b)
+        same_json(cli, compiled, name, 1e-9)
 
 
 def _signed_angle(u: np.ndarray, v: np.ndarray, axis: np.ndarray) -> float:

@@ -17,6 +17,7 @@ from typing import Any
 
 import pytest
 
+from compare import same_json
 from spherikin.cli import main
 from spherikin.spec import builtin_names
 
@@ -28,20 +29,7 @@ ADDED = frozenset({"grashof", "angles", "output_angle", "transmission"})
 
 
 def _compare(new: Any, old: Any, where: str) -> None:
-    if isinstance(old, dict):
-        assert isinstance(new, dict), where
-        assert sorted(new) == sorted(old), f"{where}: keys {sorted(new)} != {sorted(old)}"
-        for key in old:
-            _compare(new[key], old[key], f"{where}.{key}")
-    elif isinstance(old, list):
-        assert isinstance(new, list) and len(new) == len(old), where
-        for k, (a, b) in enumerate(zip(new, old)):
-            _compare(a, b, f"{where}[{k}]")
-    elif isinstance(old, float) and not isinstance(old, bool):
-        assert isinstance(new, (int, float)) and not isinstance(new, bool), where
-        assert abs(new - old) <= TOL * max(1.0, abs(old)), f"{where}: {new!r} != {old!r}"
-    else:
-        assert new == old, f"{where}: {new!r} != {old!r}"
+    same_json(new, old, where, TOL)
 
 
 def test_golden_covers_every_builtin_and_data_file() -> None:

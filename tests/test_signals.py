@@ -77,16 +77,21 @@ def _interrupt(proc: subprocess.Popen[str], out: Path, delay: float, second: flo
         proc.send_signal(signal.SIGINT)
 
 
+def _stopped(proc: subprocess.Popen[str], seconds: float) -> str:
+    """The stderr of `proc` once it has ended, or a failure if it runs `seconds` more."""
+    try:
+        return proc.communicate(timeout=seconds)[1]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        pytest.fail(f"the interrupted run did not stop within {seconds:g} s")
+
+
 def _check_interrupted(proc: subprocess.Popen[str], out: Path) -> None:
     """The run stops within 5 s, with exit 130 and one message that is true, or it had
     finished; no traceback; `OUT` is a whole NetCDF file and no temporary is left."""
     begin = time.monotonic()
-    try:
-        _, err = proc.communicate(timeout=5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
-        pytest.fail("the interrupted run did not stop within 5 s")
+    err = _stopped(proc, 5)
     assert time.monotonic() - begin < 5
     assert "Traceback" not in err, err
     assert proc.returncode in (0, 130), err
@@ -155,12 +160,7 @@ def test_sigint_during_a_design_on_a_local_cluster_says_one_thing(tmp_path):
     _wait_for(lambda: out.exists() or proc.poll() is not None, timeout=300)  # computing on the cluster
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
-    try:
-        _, err = proc.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.communicate()
-        pytest.fail("the interrupted run did not stop within 60 s")
+    err = _stopped(proc, 60)
     assert "Traceback" not in err and "distributed." not in err and "WARNING" not in err, err
     assert proc.returncode in (0, 130), err
     if proc.returncode == 130:
