@@ -227,7 +227,8 @@ def test_plot_map_must_hold_what_the_certificate_holds(seven_bar: spherikin.Mech
     from spherikin.plot.paving import write_paving_figure
 
     nc = tmp_path / "m.nc"
-    spherikin.map(seven_bar, {"A1": (-4, 4, 2), "A2": (-4, 4, 2)}, held={"A3": 0.0}, degrees=True).to_netcdf(nc)
+    spherikin.map(seven_bar, {"A1": (-4, 4, 4), "A2": (-4, 4, 4)}, held={"A3": 0.0}, degrees=True,
+                  curves=False).to_netcdf(nc)  # the held inputs are what is checked: no curves needed
     for a3, ok in ((0.0, True), (10.0, False)):
         cert = certify(seven_bar, {"A1": (-2, 2), "A2": (-2, 2)}, held={"A3": a3}, min_width=1.0)
         path = tmp_path / f"c{a3:g}.json"
