@@ -18,7 +18,7 @@ from spherikin.certify import certify, check_certifiable, enclose
 from spherikin.certify.enclose import _last_row_cofactors
 from spherikin.certify.pave import _Pruner
 from spherikin.cli import main
-from spherikin.kinematics.velocity import type_ii_measure
+from spherikin.kinematics.velocity import output_velocities, type_ii_measure
 from spherikin.position import dyad_plan
 from spherikin.spec import mechanism_as_dict, mechanism_from_dict
 from spherikin.sweeps import Poser
@@ -79,15 +79,18 @@ def test_three_input_enclosures_hold_the_float_poses(seven_bar: spherikin.Mechan
     poser = Poser(mech)
     lo = [data.draw(st.floats(-20, 20)) for _ in mech.inputs]
     width = data.draw(st.floats(0.0, 1.0))
-    enc = enclose(mech, check_certifiable(mech), [(x, x + width) for x in lo], poser.signs, ("II",))
+    enc = enclose(mech, check_certifiable(mech), [(x, x + width) for x in lo], poser.signs, ("I", "II"))
     u = np.array([[data.draw(st.floats(0, 1)) for _ in mech.inputs] for _ in range(4)])
     axes = poser.poses(np.radians(np.array(lo) + u * width))[0]
     ok = np.all(np.isfinite(axes), axis=(-1, -2))
     if enc.assembled == "yes":
         assert ok.all()
         f_ii = type_ii_measure(mech, axes)  # the float twin, by NumPy's determinant
+        w = output_velocities(mech, axes)
+        f_i = np.linalg.det(np.swapaxes(w, -1, -2) @ w)  # det(W^T W), enclosed from det(W) for 3 inputs
         for s in range(len(u)):
             assert abs(float(enc.type_ii.mid()) - f_ii[s]) <= float(enc.type_ii.rad()) + 1e-12
+            assert abs(float(enc.type_i.mid()) - f_i[s]) <= float(enc.type_i.rad()) + 1e-12 * max(1.0, f_i[s])
             for j in range(len(mech.joints)):
                 for c in range(3):
                     ball = enc.axes[j][c]
