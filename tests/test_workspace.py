@@ -187,7 +187,7 @@ def test_the_plain_float_closed_forms_equal_the_batched_ones():
                     assert math.isnan(got)
                 else:
                     assert got == pytest.approx(float(det_a[k]), abs=1e-12)
-            disc = ev.discriminants(sols)
+            disc = ev.discriminants(base)
             for k, sol in enumerate(plain):
                 assert sol[4] == pytest.approx(float(disc[k]), abs=1e-12)
 
@@ -222,7 +222,7 @@ def test_the_largest_free_tilt_is_free_and_tight(wrist_ws):
         rotation, _ = ev.targets(np.full(az.shape, theta), az)
         base, sols, ok = ev.legs(rotation, None)
         det_a, _ = leg_matrices(WRIST, ev.plan, ev.poses(base, sols, ok, spec.modes))
-        return det_a, ok, ev.discriminants(sols)
+        return det_a, ok, ev.discriminants(base)
 
     home_det, _, _ = state(0.0)
     for k, mode in enumerate(summary["modes"]):

@@ -6,20 +6,21 @@ A working mode of a mechanism whose legs are solved numerically is one solution 
 of each such leg is **continued**: Gauss-Newton from the tree angles it has at the nearby
 output (:func:`~spherikin.workspace.numeric.polish`), accepted where the residual is
 below :data:`~spherikin.workspace.numeric.RESIDUAL_TOL` and no joint axis of the leg moved
-more than :data:`JUMP` (else the step is halved, up to 40 times, on a ray; the solution
+more than :data:`JUMP` (else the step is halved, up to :data:`HALVINGS` times, on a ray; the solution
 is lost where it does not converge: the leg folds). Dyads solved in closed form take the mode's sign.
 
 * **Type II curves**: det A of the mode's pose at an output, the pose continued from the
   last point of the curve (or its seed, the grid sample where the curve's seed edge
   starts), is the signed function :func:`~spherikin.sweeps.curves.trace_curve` follows.
 * **The free region**: 360 rays from home, each mode's solution at home (carried from the
-  file's output) continued outwards at the grid's radial step (at most :data:`MARCH_STEP`); on each ray the first
+  file's output) continued outwards in steps of :data:`MARCH_STEP`; on each ray the first
   change of the signs of det A, of the closed-form dyads' discriminants and of the numeric
-  legs' closure determinants (:func:`~spherikin.workspace.numeric.leg_determinant`), or the loss
-  of the solution, is located by bisection (to 1e-15 rad), each half continued from the
-  side that keeps the signs; about each ray whose radius is a strict local minimum (up to
-  :data:`REFINED`, within a ray's spacing of the smallest) the bearing is refined (a bracket of 9 bearings shrunk 4-fold 8 times, to about 3e-7 rad: the radius,
-smooth at its minimum, is then within about 1e-13 of it).
+  legs' closure determinants (:func:`~spherikin.workspace.numeric.leg_determinant`), or
+  the loss of the solution, is located by bisection (to 1e-15 rad), each half continued
+  from the side that keeps the signs; about each ray whose radius is a strict local
+  minimum (up to :data:`REFINED`, within a ray's spacing of the smallest) the bearing is
+  refined (brackets of 65 bearings, all at once, shrunk 32-fold 4 times, to about 5e-8
+  rad: the radius, smooth at its minimum, is then within about 1e-14 of it).
 """
 
 from __future__ import annotations
@@ -42,10 +43,13 @@ FloatArray = NDArray[np.float64]
 #: A continued solution is lost where a joint axis of the leg moves more than this (the
 #: sup norm of the axes' change) from the start.
 JUMP = 0.5
-#: The rays' largest continuation step, degrees (the grid's radial step where smaller).
+#: The rays' continuation step, degrees (halved where a leg jumps, at most HALVINGS times).
 MARCH_STEP = 2.0
-#: The local minima over the bearing refined per mode, at most (the smallest first).
+HALVINGS = 20
+#: The local minima over the bearing refined per mode, at most (the smallest first), and
+#: the rounds of their refinement.
 REFINED = 8
+REFINE_ROUNDS = 4
 
 
 class ModeFollower:
@@ -202,13 +206,13 @@ def _march(follow: ModeFollower, ref_sign: FloatArray, q0: dict[int, FloatArray]
     def step(idx: NDArray[np.intp], r0: FloatArray, r1: FloatArray) -> tuple[NDArray[np.bool_], dict[int, FloatArray],
                                                                             dict[int, FloatArray]]:
         """Continue rays idx from radius r0 (their state) to r1; a step on which a leg's
-        axes move more than JUMP is halved (up to 40 times) rather than taken."""
+        axes move more than JUMP is halved (up to HALVINGS times) rather than taken."""
         cq = {k: v[idx].copy() for k, v in q.items()}
         cax = {k: v[idx].copy() for k, v in ax.items()}
         cur, tgt = np.array(r0, dtype=float), np.array(r1, dtype=float)
         same = np.zeros(len(idx), dtype=bool)
         pending = np.arange(len(idx))
-        for _ in range(40):
+        for _ in range(HALVINGS):
             if not len(pending):
                 break
             rotation, point = follow.targets(tgt[pending], beta[idx[pending]])
@@ -261,7 +265,7 @@ def numeric_free_radius(ev: Evaluator, spec: WorkspaceSpec, home: dict[int, list
     points are not included (the caller takes the smaller)."""
     polar = ev.plan.kind == "orientation"
     top = math.radians(spec.radial.stop if polar else 180.0)
-    step = math.radians(min(spec.radial.step, MARCH_STEP))
+    step = math.radians(MARCH_STEP)
     radii = np.arange(0.0, top + 1e-12, step)
     if radii[-1] < top - 1e-12:
         radii = np.append(radii, top)
@@ -288,14 +292,17 @@ def numeric_free_radius(ev: Evaluator, spec: WorkspaceSpec, home: dict[int, list
         left, right = np.roll(radius, 1), np.roll(radius, -1)
         low = (radius <= left) & (radius <= right) & ((radius < left) | (radius < right)) & (radius < top)
         candidates = np.flatnonzero(low & (radius <= radius.min() + span))
-        for k in candidates[np.argsort(radius[candidates])][:REFINED]:  # a plateau has nothing to refine
-            lo_b, hi_b = bearings[k] - span, bearings[k] + span
-            for _ in range(8):  # a bracket of 9 bearings, shrunk about its smallest radius
-                bs = np.linspace(lo_b, hi_b, 9)
-                rs = _march(follow, ref, q0, ax0, radii, bs)
-                i = int(np.argmin(rs))
-                best = min(best, float(rs[i]))
-                w = (hi_b - lo_b) / 8
-                lo_b, hi_b = bs[i] - w, bs[i] + w
+        picked = candidates[np.argsort(radius[candidates])][:REFINED]
+        lo_b, hi_b = bearings[picked] - span, bearings[picked] + span
+        for _ in range(REFINE_ROUNDS):  # every bracket at once: 65 bearings, shrunk 32-fold about the smallest
+            if not len(picked):
+                break
+            bs = np.linspace(lo_b, hi_b, 65, axis=-1)  # (candidates, 65)
+            rs = _march(follow, ref, q0, ax0, radii, bs.ravel()).reshape(bs.shape)
+            i = np.argmin(rs, axis=-1)
+            best = min(best, float(rs.min()))
+            w = (hi_b - lo_b) / 64
+            mid = bs[np.arange(len(i)), i]
+            lo_b, hi_b = mid - w, mid + w
         out.append(best)
     return out
