@@ -206,11 +206,11 @@ def test_enclosures_hold_the_float_poses_and_measures(name: str, data: st.DataOb
 
 
 # ------------------------------------------------------------------ errors and the command line
-def test_no_closed_form_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(InputError, match="closed-form"):
-        certify_around(spherikin.load_mechanism("3-rrr"), {"A1": 0.0})
-    assert main(["certify", "3-rrr", "--around", "A1=0"]) == 2
-    assert "closed-form (dyad) mechanism" in capsys.readouterr().err
+def test_bad_arguments_are_clear_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(InputError, match="branch"):  # without a closed form only the file's branch exists
+        certify_around(spherikin.load_mechanism("3-rrr"), {"A1": 0.0}, branch=1)
+    assert main(["certify", "3-rrr", "--around", "A1=0", "--branch", "1"]) == 2
+    assert "file's branch" in capsys.readouterr().err
     for args in (["--input", "A=10:0"], ["--input", "X=0:1"], ["--input", "A=0:1", "--types", "III"], [],
                  ["--input", "A=0:1", "--min-width", "0"], ["--input", "A=0:1", "--around", "A=0"]):
         assert main(["certify", "four-bar", *args]) == 2, args

@@ -198,6 +198,28 @@ def test_no_pose_in_a_free_box_is_type_ii(pavings: list, data: st.DataObject) ->
     assert code not in (2, 3) and ("I" not in cert.types or code != 1)
 
 
+def test_around_on_the_loop_closure_against_the_sweep(eye: spherikin.Mechanism) -> None:
+    """The certified radius about A1 = 0 (A2, A3 held) ends at the nearest pose the sweep
+    locates, within its accuracy and the boxes next to the pose that cannot be proved; the
+    witness just outside is a type II pose of the branch (the rank truth vanishes there)."""
+    from spherikin.certify import certify_around
+
+    ds = spherikin.sweep(eye, {"A1": (-180, 180, 1)}, held=HELD, degrees=True)
+    located = ds["singular_A1"].values[np.isin(ds["singular_type"].values, ["II", "III"])]
+    nearest = float(np.min(np.abs(located)))
+    res = certify_around(eye, {"A1": 0.0}, held=HELD, min_width=0.1)
+    assert res.limit in ("singular", "undecided")
+    assert 0.99 * nearest <= res.radius <= nearest + 0.1
+    assert res.witness is not None
+    w = res.witness["A1"]
+    assert res.radius <= abs(w) <= res.radius + 1.0 and abs(abs(w) - nearest) < 0.1
+    sig = []
+    for d in (0.1, 0.01, 0.001):  # towards the file's pose from the witness
+        x = np.array([w - np.sign(w) * d, HELD["A2"], HELD["A3"]])
+        sig.append(float(rank_measures(eye, _continued(eye, x), eye.inputs)[1]))
+    assert 5 < sig[0] / sig[1] < 20 and 5 < sig[1] / sig[2] < 20
+
+
 # ------------------------------------------------------------------ the command line
 def test_command_line_on_the_built_in_wrists(capsys: pytest.CaptureFixture[str]) -> None:
     import json

@@ -251,6 +251,56 @@ def pave_loop(pr: LoopPruner, whole: Box, width: float) -> tuple[list[Box], list
     return free, narrow, [b for b, _ in pending]
 
 
+def around_loop(pr: LoopPruner, point: FloatArray, r_max: float, width: float
+                ) -> tuple[float, str, dict[str, float] | None, Box | None]:
+    """The largest r such that every box nearer than r (max-norm, degrees) to `point` (the
+    varied inputs) was proved free and joined to the branch, best first as
+    :func:`spherikin.certify.pave.certify_around`; (radius, limit, witness, bound).
+
+    A proved box that is never joined bounds the radius as an undecided one does."""
+    whole: Box = tuple((float(p - r_max), float(p + r_max)) for p in point)
+    centre: Box = tuple((float(p), float(p)) for p in point)
+    if not pr.anchor(centre, width):
+        return 0.0, "undecided", None, centre
+    counter = itertools.count()
+
+    def dist(b: Box) -> float:
+        return float(max(max(lo - p, p - hi, 0.0) for (lo, hi), p in zip(b, point)))
+
+    heap: list[tuple[float, int, Box]] = [(0.0, next(counter), whole)]
+    pending: list[tuple[Box, Proof]] = []
+    radius, limit, witness, bound = r_max, "search", None, None
+    looked = 0
+    while heap:
+        d, _, b = heapq.heappop(heap)
+        if limit != "search" and (witness is not None or looked > 50 or d > radius + 5 * width):
+            break
+        lo, hi = pr.full(b)
+        proof = pr._test(lo, hi, pr.guess(0.5 * (lo + hi)))
+        joined = None if proof is None else pr.join(lo, hi, proof)
+        if joined:
+            _rejoin(pr, pending, [])
+            continue
+        if joined is None and proof is not None:
+            pending.append((b, proof))
+            continue
+        if max(h - lo_ for lo_, h in b) > width:
+            for child in split(b):
+                heapq.heappush(heap, (dist(child), next(counter), child))
+            continue
+        found = pr.witnesses([b])[0]
+        if limit == "search":
+            radius, bound = d, b
+            limit = "singular" if found is not None else "undecided"
+        if found is not None and witness is None:
+            witness = found
+        looked += 1
+    for b, _ in pending:  # proved but never joined: not free
+        if dist(b) < radius:
+            radius, bound, limit = dist(b), b, "undecided"
+    return radius, limit, witness, bound
+
+
 def _rejoin(pr: LoopPruner, pending: list[tuple[Box, Proof]], free: list[Box]) -> list[Box]:
     """Join the pending proved boxes that now meet the branch (repeatedly); those that
     meet it and disagree are returned (left open)."""
@@ -271,4 +321,4 @@ def _rejoin(pr: LoopPruner, pending: list[tuple[Box, Proof]], free: list[Box]) -
     return rejected
 
 
-__all__ = ["LoopPruner", "check_loop", "pave_loop"]
+__all__ = ["LoopPruner", "around_loop", "check_loop", "pave_loop"]

@@ -37,7 +37,7 @@ from ..position.closed_form import dyad_plan
 from ..sweeps.poser import Poser
 from .boxes import split as _split
 from .boxes import width as _width
-from .continued import LoopPruner, check_loop, pave_loop
+from .continued import LoopPruner, around_loop, check_loop, pave_loop
 from .enclose import check_certifiable, enclose
 from .witness import Searcher
 
@@ -420,12 +420,14 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
     if not centre:
         raise InputError("expected at least one input NAME=DEG", "around")
     names, _ = _check_box(mech, {n: (float(v), float(v) + 1.0) for n, v in centre.items()}, "around")
-    if dyad_plan(mech) is None:
-        raise InputError(f"the largest free box about a pose needs a closed-form (dyad) mechanism; "
-                         f"{mech.name or 'the mechanism'} has none: certify a box of its inputs (--input, on the "
-                         "loop closure) or, for a wrist, its tilt (--around-orientation)", "around")
     point = np.array([float(centre[n]) for n in names])
     r_max = float(max_radius)
+    if dyad_plan(mech) is None:  # no closed form: the loop closure, the branch continued box to box
+        check_loop(mech, branch)
+        lp = LoopPruner(mech, names, held or {}, kinds)
+        radius, limit, witness, bound = around_loop(lp, point, r_max, width)
+        return Around(names, {n: float(v) for n, v in zip(names, point)}, float(radius), witness, limit,
+                      kinds, width, time.perf_counter() - start, bound)
     pr = _Pruner(mech, names, held or {}, kinds, branch)
     whole: Box = tuple((float(p - r_max), float(p + r_max)) for p in point)
     counter = itertools.count()

@@ -97,8 +97,8 @@ def certify_command(
     mechanism closes one RRR dyad at a time, else (the 3-RRR, the Agile Eye, the 3-RRP) on the
     loop closure by a Krawczyk test, the branch continued from the file's pose box to box.
     The box is split into free (proved), singular (with a witness pose the rank truth
-    confirms), undecided and unassembled boxes. --around needs the closed form; a wrist whose
-    legs are RRR dyads is also certified in output coordinates with --around-orientation."""
+    confirms), undecided and unassembled boxes. A wrist whose legs are RRR dyads is also
+    certified in output coordinates with --around-orientation."""
     from ..certify.pave import certify as pave
     from ..certify.pave import certify_around
 
