@@ -8,26 +8,29 @@ chord k between links a and b gives two equations ``F_k = E_k^T R_a^T R_b a_k = 
 two unit vectors orthogonal to the chord's axis a_k). The unknowns are the tree angles
 that are not inputs (q), the parameters the inputs (x): F(q, x) = 0 is square.
 
-Over an input box X, with q~ a float solution at X's centre x_m (Newton-polished) and Y
-a float approximation of the inverse of dF/dq there (the midpoint preconditioner), the
-Krawczyk operator over a box Q of unknowns::
+Over an input box X, with q~ a float solution at X's centre x_m (Newton-polished), Y a
+float approximation of the inverse of dF/dq there (the midpoint preconditioner) and the
+float tangent S = -Y dF/dx, the unknowns are sheared along the solution:
+q = q~ + S (x - x_m) + p, G(p, x) = F(q~ + S (x - x_m) + p, x), so that G(0, x) is
+second order in the box's width. For a box P = [-r, r] of p the Krawczyk operator::
 
-    K(Q, X) = q~ - Y F(q~, X) + (I - Y dF/dq(Q, X)) (Q - q~)
+    K(P, X) = -Y G(0, X) + (I - Y dG/dp(P, X)) P
 
 is enclosed in Arb (python-flint: every operation rounds outwards, the file's axes are
-taken as exact numbers and normalised in Arb). ``F(q~, X)`` is the narrower of its
-direct enclosure and its mean-value form in x, ``dF/dq(Q, X)`` the interval Jacobian
-(analytic: ``d(R_l v)/dq_t = s_t u_t x R_l v``) over the whole box Q x X. Where
-``K(Q, X)`` lies in the interior of Q, for every x in X there is exactly one solution
-q(x) in Q (Krawczyk's theorem, for each fixed x, since K(Q, x) is inside K(Q, X)), it lies
-in K(Q, X), and q is continuous on X. Q is found by epsilon-inflation from the image of
-the Newton step. Where moreover ``||I - Y dF/dq(Q, X)||_inf < 1`` every matrix of the
-interval Jacobian is regular, so dF/dq(q(x), x) is regular for every x in X: its null
-vectors are the motions with the inputs locked, the null vectors of [C; E] with the
-chord rates eliminated (:mod:`spherikin.position.chain`), so no pose of the box is of
-type II. Type I is proved on K(Q, X) x X by the Arb enclosure of det(W^T W) from the
-enclosed axes (:func:`spherikin.certify.enclose._measures`, mean-value forms of
-:mod:`spherikin.certify.dual` over K x X).
+taken as exact numbers and normalised in Arb): ``Y G(0, X)`` and ``I - Y dG/dp(P, X)``
+(with dG/dp = dF/dq, analytic: ``d(R_l v)/dq_t = s_t u_t x R_l v``) as second-order
+Taylor forms in x (:class:`spherikin.certify.dual.Jet`, Y applied before the enclosure is
+taken), each the hull of its forms over the halves of X along every side. Where K(P, X)
+lies in the interior of P, for every x in X there is exactly one solution in the tube
+T(x) = q~ + S (x - x_m) + P (Krawczyk's theorem for each fixed x: K(P, x) lies inside
+K(P, X)), it lies in q~ + S (x - x_m) + K(P, X), and it is continuous in x. P is found
+by epsilon-inflation from the image of the Newton step. Where moreover
+``||I - Y dF/dq||_inf < 1`` over the tube, every matrix of the interval Jacobian is
+regular, so dF/dq(q(x), x) is regular for every x in X: its null vectors are the motions
+with the inputs locked, the null vectors of [C; E] with the chord rates eliminated
+(:mod:`spherikin.position.chain`), so no pose of the box is of type II. Type I is proved
+on the tube about K by the Arb enclosure of det(W^T W) from the enclosed axes
+(:func:`spherikin.certify.enclose._measures`, the same Taylor forms in x).
 
 Floats only find q~ and Y; the proof never rests on them (a bad q~ or Y makes the test
 fail, never pass).
