@@ -367,9 +367,10 @@ def krawczyk(sys: LoopSystem, x_box: Sequence[Ball], x_mid: FloatArray, centre: 
     x_mid) + p with S = -Y dF/dx(q~, x_mid) (any float matrix is a valid change of
     coordinates; this one makes the residual at p = 0 second order in the box's width),
     and the test is on p, for G(p, x) = F(q~ + S (x - x_mid) + p, x). Y G(0, X) and
-    I - Y dF/dq over P x X are enclosed as functions of (p, x) (Dual numbers, Y applied
-    before the enclosure is taken: mean-value forms about (0, x_mid)), so that the
-    preconditioning does not multiply overestimates.
+    I - Y dF/dq over P x X are enclosed as second-order Taylor forms in x (Jets, with P
+    a constant ball; Y applied before the enclosure is taken, so that the
+    preconditioning does not multiply overestimates), each the hull of its forms over
+    the pieces of X (:data:`_PIECES` along every varied side).
 
     Parameters
     ----------
@@ -440,8 +441,8 @@ def krawczyk(sys: LoopSystem, x_box: Sequence[Ball], x_mid: FloatArray, centre: 
 def measures(sys: LoopSystem, proof: Proof, x_box: Sequence[Ball],
              kinds: Sequence[str]) -> tuple[Ball | None, Ball | None]:
     """Enclosures of det(W^T W) and det([C; E]) over the poses the proof encloses: the
-    axes as functions of (p, x) in K x X (the proof's sheared coordinates, mean-value
-    forms about (0, x_mid) at every step)."""
+    axes of the tube about K (the proof's sheared coordinates, p in K a constant ball) as
+    second-order Taylor forms in x over X about x_mid, tightened at every step."""
     arb = _flint().arb
     n = sys.n_free
     qt = [arb(float(v)) for v in proof.centre]
