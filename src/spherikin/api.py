@@ -419,13 +419,16 @@ def ik(mech: Mechanism, rotation: Any = None, *, tt: Sequence[float] | None = No
 def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
             around: Mapping[str, float] | None = None, types: Sequence[str] = ("II",),
             min_width: float | None = None, degrees: bool = False, held: Mapping[str, float] | None = None,
-            branch: int | None = None) -> Any:
+            branch: int | None = None, jobs: int | None = 1,
+            progress: Callable[[str, float], None] | None = None) -> Any:
     """Certified singularity-free boxes of inputs (interval proofs, :mod:`spherikin.certify`).
 
     Parameters
     ----------
     mech : Mechanism
-        One that closes one RRR dyad at a time (four-bar, slider-crank, 5R, six-bars).
+        With the spherical Gruebler count: one that closes one RRR dyad at a time
+        (four-bar, slider-crank, 5R, six-bars) is proved on its closed form, any other
+        (3-RRR, 3-RRP) on its loop closure (the file's branch).
     inputs : mapping of str to (lo, hi), optional
         The box to pave (offsets from the file's pose).
     around : mapping of str to float, optional
@@ -439,6 +442,11 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
         The other inputs.
     branch : int, optional
         Closed-form assembly mode (default the file's).
+    jobs : int, optional
+        With `inputs`: processes that share the box queue (0: one per core).
+    progress : callable (stage, share), optional
+        With `inputs`: ``("paving", share of the box's volume decided)`` as boxes are
+        decided, then ``("witnesses", share of the open boxes searched)``.
 
     Returns
     -------
@@ -449,7 +457,7 @@ def certify(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None
 
     check_mechanism(mech)
     return certify_any(mech, inputs, around=around, types=types, min_width=min_width, degrees=degrees,
-                       held=held, branch=branch)
+                       held=held, branch=branch, jobs=jobs, progress=progress)
 
 
 def workspace_map(mech: Mechanism, tilt: Sequence[float] | None = None, azimuth: Sequence[float] | None = None, *,

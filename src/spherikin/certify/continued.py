@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -215,9 +215,11 @@ def check_loop(mech: Mechanism, branch: int | None = None) -> None:
                          "does not have it")
 
 
-def pave_loop(pr: LoopPruner, whole: Box, width: float) -> tuple[list[Box], list[Box], list[Box]]:
+def pave_loop(pr: LoopPruner, whole: Box, width: float,
+              tick: Callable[[Box], None] | None = None) -> tuple[list[Box], list[Box], list[Box]]:
     """Branch and prune `whole` best first from the file's pose: the free (on-branch,
-    proved) boxes, the narrow boxes left open and the proved boxes never joined."""
+    proved) boxes, the narrow boxes left open and the proved boxes never joined; `tick`
+    is called with each box as it is decided (free, open or proved)."""
     free: list[Box] = []
     narrow: list[Box] = []
     pending: list[tuple[Box, Proof]] = []
@@ -239,15 +241,16 @@ def pave_loop(pr: LoopPruner, whole: Box, width: float) -> tuple[list[Box], list
         if joined:
             free.append(b)
             narrow += _rejoin(pr, pending, free)
-            continue
-        if joined is None and proof is not None:
+        elif joined is None and proof is not None:
             pending.append((b, proof))
-            continue
-        if max(h - lo_ for lo_, h in b) > width:
+        elif max(h - lo_ for lo_, h in b) > width:
             for child in split(b):
                 heapq.heappush(heap, (dist(child), next(counter), child))
+            continue
         else:
             narrow.append(b)
+        if tick is not None:
+            tick(b)
     return free, narrow, [b for b, _ in pending]
 
 

@@ -24,7 +24,7 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -112,6 +112,17 @@ class Certificate:
         }
 
 
+class _Decided:
+    """Calls `report` with the share of `whole`'s volume decided, a box at a time."""
+
+    def __init__(self, whole: Box, report: Callable[[float], None]) -> None:
+        self.whole, self.report, self.share = whole, report, 0.0
+
+    def __call__(self, b: Box) -> None:
+        self.share += _volume_share([b], self.whole)
+        self.report(min(self.share, 1.0))
+
+
 def _volume_share(boxes: Sequence[Box], whole: Box) -> float:
     total = float(np.prod([hi - lo for lo, hi in whole]))
     if total <= 0:
@@ -192,17 +203,22 @@ def _check_width(min_width: float) -> float:
     return w
 
 
-def _pave(pr: _Pruner, boxes: Sequence[Box], width: float) -> tuple[list[Box], list[Box], list[Box]]:
+def _pave(pr: _Pruner, boxes: Sequence[Box], width: float,
+          tick: Callable[[Box], None] | None = None) -> tuple[list[Box], list[Box], list[Box]]:
     """Branch and prune `boxes`: the free, the unassembled and the open boxes no wider
-    than `width` (depth first, so that the stack stays short)."""
+    than `width` (depth first, so that the stack stays short); `tick` is called with
+    each box as it is decided."""
     free: list[Box] = []
     unassembled: list[Box] = []
     narrow: list[Box] = []
     stack = list(reversed(boxes))
     while stack:
-        halves = _visit(pr, stack.pop(), width, free, unassembled, narrow)
+        b = stack.pop()
+        halves = _visit(pr, b, width, free, unassembled, narrow)
         if halves is not None:
             stack += [halves[1], halves[0]]
+        elif tick is not None:
+            tick(b)
     return free, unassembled, narrow
 
 
@@ -230,7 +246,8 @@ def _pave_part(boxes: list[Box]) -> tuple[list[Box], list[Box], list[Box]]:
     return _pave(_WORKER["pruner"], boxes, _WORKER["width"])
 
 
-def _pave_parallel(pr: _Pruner, whole: Box, width: float, jobs: int) -> tuple[list[Box], list[Box], list[Box]]:
+def _pave_parallel(pr: _Pruner, whole: Box, width: float, jobs: int,
+                   tick: Callable[[Box], None] | None = None) -> tuple[list[Box], list[Box], list[Box]]:
     """:func:`_pave` with the box queue shared by `jobs` processes.
 
     The box is first split breadth first here until there are enough open boxes to share
@@ -248,17 +265,25 @@ def _pave_parallel(pr: _Pruner, whole: Box, width: float, jobs: int) -> tuple[li
     narrow: list[Box] = []
     queue: deque[Box] = deque([whole])
     while queue and len(queue) < 8 * jobs:
-        halves = _visit(pr, queue.popleft(), width, free, unassembled, narrow)
+        b = queue.popleft()
+        halves = _visit(pr, b, width, free, unassembled, narrow)
         if halves is not None:
             queue.extend(halves)
+        elif tick is not None:
+            tick(b)
     if len(queue) < 2 or "fork" not in mp.get_all_start_methods():
-        parts = [_pave(pr, list(queue), width)]
+        parts = [_pave(pr, list(queue), width, tick)]
     else:
-        lots = [list(queue)[k::4 * jobs] for k in range(4 * jobs)]
+        lots = [lot for lot in (list(queue)[k::4 * jobs] for k in range(4 * jobs)) if lot]
         _WORKER.update(pruner=pr, width=width)
+        parts = []
         try:
             with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("fork")) as pool:
-                parts = list(pool.map(_pave_part, [lot for lot in lots if lot]))
+                for lot, part in zip(lots, pool.map(_pave_part, lots)):  # in order, as they finish
+                    parts.append(part)
+                    if tick is not None:
+                        for b in lot:
+                            tick(b)
         finally:
             _WORKER.clear()
     for f, u, n in parts:
@@ -282,7 +307,8 @@ def _check_jobs(jobs: int | None) -> int:
 
 def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Sequence[str] = ("II",),
             min_width: float = 0.5, held: Mapping[str, float] | None = None,
-            branch: int | None = None, jobs: int | None = 1) -> Certificate:
+            branch: int | None = None, jobs: int | None = 1,
+            progress: Callable[[str, float], None] | None = None) -> Certificate:
     """Pave a box of inputs into free, singular, undecided and unassembled boxes.
 
     Parameters
@@ -302,6 +328,10 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     jobs : int, optional
         Processes that share the box queue (default 1; 0: one per core). The paving
         does not depend on it. (One process without a closed form.)
+    progress : callable (stage, fraction), optional
+        Called with ``"paving"`` and the share of the box's volume decided (free,
+        unassembled, or left open no wider than `min_width`) as boxes are decided, then
+        with ``"witnesses"`` and the share of the open boxes searched for a witness.
 
     Returns
     -------
@@ -318,21 +348,27 @@ def certify(mech: Mechanism, box: Mapping[str, Sequence[float]], *, types: Seque
     n_jobs = _check_jobs(jobs)
     names, whole = _check_box(mech, box, "inputs")
     cert = Certificate(names, whole, kinds, width, held={k: float(v) for k, v in (held or {}).items()})
+    tick = None if progress is None else _Decided(whole, lambda f: progress("paving", f))
     pr: _Pruner | LoopPruner
     if dyad_plan(mech) is None:  # no closed form: the loop closure, the branch continued box to box
         check_loop(mech, branch)
         pr = LoopPruner(mech, names, held or {}, kinds)
-        free, narrow, joined_not = pave_loop(pr, whole, width)
+        free, narrow, joined_not = pave_loop(pr, whole, width, tick)
         cert.undecided += joined_not
         unassembled: list[Box] = []
     else:
         pr = _Pruner(mech, names, held or {}, kinds, branch)
         if n_jobs > 1:
-            free, unassembled, narrow = _pave_parallel(pr, whole, width, n_jobs)
+            free, unassembled, narrow = _pave_parallel(pr, whole, width, n_jobs, tick)
         else:
-            free, unassembled, narrow = _pave(pr, [whole], width)
+            free, unassembled, narrow = _pave(pr, [whole], width, tick)
     cert.free, cert.unassembled = free, unassembled
-    for b, w in zip(narrow, pr.witnesses(narrow)):
+    found: list[dict[str, float] | None] = []
+    for k in range(0, len(narrow), 64):  # in lots, to say how far the search is
+        if progress is not None:
+            progress("witnesses", k / len(narrow))
+        found += pr.witnesses(narrow[k:k + 64])
+    for b, w in zip(narrow, found):
         if w is None:
             cert.undecided.append(b)
         else:
@@ -459,7 +495,8 @@ def certify_around(mech: Mechanism, centre: Mapping[str, float], *, types: Seque
 def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = None, *,
                 around: Mapping[str, float] | None = None, types: Sequence[str] = ("II",),
                 min_width: float | None = None, degrees: bool = False, held: Mapping[str, float] | None = None,
-                branch: int | None = None, jobs: int | None = 1) -> Certificate | Around:
+                branch: int | None = None, jobs: int | None = 1,
+                progress: Callable[[str, float], None] | None = None) -> Certificate | Around:
     """:func:`spherikin.certify`: a box (`inputs`) or a pose (`around`), radians unless `degrees`."""
 
     def deg(x: float) -> float:
@@ -475,7 +512,7 @@ def certify_any(mech: Mechanism, inputs: Mapping[str, Sequence[float]] | None = 
     assert inputs is not None
     width = 0.5 if min_width is None else deg(min_width)
     box = {k: tuple(deg(x) for x in v) for k, v in inputs.items()}
-    return certify(mech, box, types=types, min_width=width, held=hold, branch=branch, jobs=jobs)
+    return certify(mech, box, types=types, min_width=width, held=hold, branch=branch, jobs=jobs, progress=progress)
 
 
 __all__ = ["TYPES", "Around", "Certificate", "certify", "certify_any", "certify_around", "check_types"]

@@ -54,6 +54,11 @@ def _fmt(point: dict[str, float] | None) -> str:
     return ", ".join(f"{k}={v:.4f}" for k, v in point.items())
 
 
+#: The bars of the paving (percent of the box's volume decided) and of the witness search.
+_STAGES = {"paving": ("paving the box", "% of its volume decided"),
+           "witnesses": ("searching witnesses", "% of the open boxes")}
+
+
 @app.command("certify")
 def certify_command(
     mech: Annotated[str, typer.Argument(help=MECH_HELP)],
@@ -91,6 +96,7 @@ def certify_command(
         "unassembled, free_fraction, seconds; with --around: around, radius, witness, limit, bound, seconds; "
         "with --around-orientation: around_orientation, mode, radius, witness, limit, bound, seconds "
         "(docs/json.md)."))] = False,
+    progress: Annotated[bool, typer.Option(help="Show progress bars (the paving of --input).")] = True,
 ) -> None:
     """Prove a box of inputs free of type II (or type I) singularities on the file's
     assembly branch, by interval arithmetic (Arb): over the closed-form dyads where the
@@ -160,8 +166,15 @@ def certify_command(
         expect = {"mechanism": mechanism_as_dict(mechanism), "branch": Poser(mechanism, branch).branch,
                   "held": held}
         traced = map_curves(curves, list(box), expect)
-    cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
-                branch=branch, jobs=jobs)
+    from ._progress import stage_bars
+
+    with stage_bars(progress and not json_out, _STAGES) as update:
+        def said(stage: str, share: float) -> None:
+            if update is not None:
+                update(stage, round(100 * share), 100)
+
+        cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
+                    branch=branch, jobs=jobs, progress=said)
     data = cert.as_dict()
     if out is not None:
         out.write_text(_json_text(data))
