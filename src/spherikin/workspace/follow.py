@@ -43,6 +43,9 @@ FloatArray = NDArray[np.float64]
 #: A continued solution is lost where a joint axis of the leg moves more than this (the
 #: sup norm of the axes' change) from the start.
 JUMP = 0.5
+#: A traced point the legs do not reach from the reference in one step is reached in this
+#: many along the segment from it.
+WALK = 8
 #: The rays' continuation step, degrees (halved where a leg jumps, at most HALVINGS times).
 MARCH_STEP = 2.0
 HALVINGS = 20
@@ -160,14 +163,28 @@ class TracedDetA:
         return min(self.refs, key=lambda r: float(np.linalg.norm(r[0] - plane)))
 
     def solve(self, plane: FloatArray) -> tuple[float, dict[int, FloatArray], dict[int, FloatArray]] | None:
-        _p, q, ax = self._nearest(plane)
-        chart = self.to_chart(np.asarray(plane, float))
-        if not self.inside(chart):  # outside the grid's ranges (as the closed form's function)
+        """det A at `plane` and the legs' solutions there: continued from the nearest
+        reference in one step, else in :data:`WALK` steps along the segment from it."""
+        start, q, ax = self._nearest(plane)
+        plane = np.asarray(plane, float)
+        if not self.matrices or not self.inside(self.to_chart(plane)):  # outside the grid (as the closed form)
             return None
+        got = self._step(plane, q, ax)
+        if got is None and float(np.linalg.norm(plane - start)) > 1e-6:
+            for t in np.linspace(0.0, 1.0, WALK + 1)[1:]:
+                got = self._step(start + t * (plane - start), q, ax)
+                if got is None:
+                    return None
+                q, ax = got[1], got[2]
+        return got
+
+    def _step(self, plane: FloatArray, q: dict[int, FloatArray],
+              ax: dict[int, FloatArray]) -> tuple[float, dict[int, FloatArray], dict[int, FloatArray]] | None:
+        chart = self.to_chart(plane)
         rotation, point = self.follow.ev.targets(np.array([chart[0]]), np.array([chart[1]]))
         poses, nq, nax, ok = self.follow.at(rotation, point, {k: v[None] for k, v in q.items()},
                                             {k: v[None] for k, v in ax.items()})
-        if not ok[0] or not self.matrices:
+        if not ok[0]:
             return None
         det_a, _ = leg_matrices(self.follow.ev.mech, self.follow.ev.plan, poses)
         return float(det_a[0]), {k: v[0] for k, v in nq.items()}, {k: v[0] for k, v in nax.items()}

@@ -346,8 +346,14 @@ class Evaluator:
         return np.stack(cols, axis=-1)
 
     def numeric_legs(self, spec: WorkspaceSpec) -> list[tuple[int, Leg, int]]:
-        """The legs solved numerically: (index, leg, number of labels in the spec's modes)."""
-        return [(k, leg, max(1, max(m[k] for m in spec.modes))) for k, leg in enumerate(self.plan.legs)
+        """The legs solved numerically: (index, leg, number of labels K), K that of every
+        mode (:func:`numeric_counts`), also where the spec keeps one mode, so that the labels
+        are carried the same way."""
+        if not any(solved_numerically(leg, self.method) for leg in self.plan.legs):
+            return []
+        counts, _ = numeric_counts(self.solver, self.plan, self.frame, spec.radial, spec.azimuth, spec.torsion,
+                                   self.method)
+        return [(k, leg, max(1, counts[k], max(m[k] for m in spec.modes))) for k, leg in enumerate(self.plan.legs)
                 if solved_numerically(leg, self.method)]
 
     def labeller(self, spec: WorkspaceSpec) -> Labeller | None:
