@@ -275,6 +275,49 @@ def startup_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines + [""]
 
 
+#: The certifications timed by :func:`bench_certify`: the command's arguments and target (s).
+CERTIFY = [
+    (["four-bar", "--input", "A=-180:180"], 1.0),
+    (["four-bar", "--input", "A=-180:180", "--types", "I"], None),
+    (["5r", "--input", "A1=-40:40", "--input", "A2=-40:40"], 10.0),
+    (["5r", "--input", "A1=0:80", "--input", "A2=-80:0"], None),
+    (["3-rrr", "--input", "A1=-10:10", "--input", "A2=-10:10", "--input", "A3=-10:10"], None),
+]
+
+
+def bench_certify(repeats: int = 2) -> list[dict[str, Any]]:
+    """``spherikin certify MECH --input ... --json --no-progress`` in a fresh process (best
+    of `repeats`), with the verdict and the certificate's own ``seconds`` (the paving alone)."""
+    import json
+    import tempfile
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="spherikin-bench-") as tmp:
+        for args, target in CERTIFY:
+            out = f"{tmp}/cert.json"
+            run = best_command(["certify", *args, "--no-progress", "--out", out], repeats)
+            data = json.loads(Path(out).read_text())
+            rows.append({"args": args, "target": target, "verdict": data["verdict"],
+                         "boxes": sum(len(data[k]) for k in ("free", "singular", "undecided", "unassembled")),
+                         "paving": data["seconds"], **run})
+    return rows
+
+
+def certify_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The table of :func:`bench_certify`."""
+    lines = ["## Certification", "",
+             "A fresh process per command (best of the repeats); `paving` is the certificate's own time",
+             "(the proof and the witness search, without the start-up).", "",
+             "| command | verdict | boxes | paving | wall time | CPU time | target | verdict |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        t = r["target"]
+        lines.append(f"| `spherikin certify {' '.join(r['args'])}` | {r['verdict']} | {r['boxes']:,} | "
+                     f"{r['paving']:.2f} s | {r['wall']:.2f} s | {r['cpu']:.2f} s | {f'< {t:g} s' if t else ''} | "
+                     f"{verdict(r['wall'], t, higher=False) if t else ''} |")
+    return lines + [""]
+
+
 def bench_cli_sweep(samples: tuple[int, int] = (1_000_000, 4_000_000), repeats: int = 2) -> dict[str, Any]:
     """``spherikin sweep four-bar --input A=0:360:STEP --out FILE --no-progress`` for two
     numbers of samples; their difference (start-up, imports and the located poses cancel)
@@ -571,9 +614,13 @@ def main() -> None:
                         help="only the designs per second of a 100 x 100 four-bar design grid, 360 crank steps (printed)")
     parser.add_argument("--workers", type=int, default=2, help="with --designs: LocalCluster workers (0: in-process)")
     parser.add_argument("--startup", action="store_true", help="only the start-up of one-shot commands (printed)")
+    parser.add_argument("--certify", action="store_true", help="only the certifications (printed)")
     parser.add_argument("--scaling", action="store_true",
                         help="only time and peak memory of sweeps and maps from 10^4 to 10^8 samples (printed)")
     args = parser.parse_args()
+    if args.certify:
+        print("\n".join(certify_lines(bench_certify(1 if args.quick else 2))))
+        return
     if args.startup:
         print("\n".join(startup_lines(bench_startup(1 if args.quick else 5))))
         return
@@ -596,6 +643,7 @@ def main() -> None:
     cli_sweep = bench_cli_sweep((20_000, 80_000) if args.quick else (1_000_000, 4_000_000))
     cli_map = bench_cli_map(1 if args.quick else 2)
     startup = bench_startup(1 if args.quick else 5)
+    certs = bench_certify(1 if args.quick else 2)
     rate_wall, rate_cpu = fb["n"] / fb["wall"], fb["n"] / fb["cpu"]
     pipeline_wall = fb["n"] / (fb["wall"] + fb["poses_wall"])
     base_rate = bl["n"] / bl["wall"]
@@ -643,6 +691,7 @@ def main() -> None:
         *single_call_lines(single),
         *cli_path_lines(cli_sweep, cli_map),
         *startup_lines(startup),
+        *certify_lines(certs),
     ]
     (HERE / "RESULTS.md").write_text("\n".join(lines) + "\n" + KEPT + "\n" + kept_text(HERE / "RESULTS.md"))
     print("\n".join(lines))
