@@ -265,23 +265,21 @@ class LoopSystem:
 
     def jacobian(self, x: FloatArray, q_free: FloatArray) -> FloatArray:
         """dF/dq (free columns) at a float pose."""
-        chain = self.chain
-        q = np.zeros(len(self.unit))
-        q[self.inputs] = x
-        q[self.free] = q_free
-        rot = chain.rotations(q)
-        _, jac = chain.square(rot, chain.axes(rot))
-        return np.asarray(jac[:, self.free])
+        return self._jacobian(x, q_free)[:, self.free]
 
     def input_jacobian(self, x: FloatArray, q_free: FloatArray) -> FloatArray:
         """dF/dx (the input columns) at a float pose."""
+        return self._jacobian(x, q_free)[:, self.inputs]
+
+    def _jacobian(self, x: FloatArray, q_free: FloatArray) -> FloatArray:
+        """dF/dq, every joint's column, at a float pose."""
         chain = self.chain
         q = np.zeros(len(self.unit))
         q[self.inputs] = x
         q[self.free] = q_free
         rot = chain.rotations(q)
         _, jac = chain.square(rot, chain.axes(rot))
-        return np.asarray(jac[:, self.inputs])
+        return np.asarray(jac)
 
     def full(self, x: Sequence[Any], q_free: Sequence[Any]) -> list[Any]:
         """Joint angles (J entries, zero on the chords) from inputs and free angles."""
