@@ -543,3 +543,14 @@ def test_fuzz_corrupted_text_gives_a_mechanism_or_one_clean_error(at: int, inser
         load_text(text, f"fuzz{suffix}", suffix)
     except SpecError as err:
         assert str(err).startswith(f"fuzz{suffix}: ") and "\n" not in str(err)
+
+
+@pytest.mark.parametrize("key", ["\n", "a b", "x.y", "", "[0]"])
+def test_an_odd_key_is_named_on_one_line(key: str) -> None:
+    # the field path quotes a key that is not a plain name, so that the message stays one line
+    data = {"spherikin": 1, "name": "n", "frame": "ground", "links": ["ground"], "joints": [], "inputs": [],
+            "output": {"link": "ground", "reference": "ground"}, "extra": {key: ["\ud800"]}}
+    with pytest.raises(SpecError) as info:
+        mechanism_from_dict(data)
+    message = str(info.value)
+    assert "\n" not in message and f"extra[{key!r}][0]" in message, message

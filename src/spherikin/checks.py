@@ -264,11 +264,22 @@ _FOREIGN = {"set": "a set (YAML !!set: it has no order)", "tuple": "a pair (YAML
 
 
 def field_path(loc: tuple[Any, ...]) -> str:
-    """A field path: ``("joints", 2, "axis")`` is ``joints[2].axis``."""
+    """A field path: ``("joints", 2, "axis")`` is ``joints[2].axis``; a key that is not
+    a plain name (empty, with a space, a control character, ``.`` or brackets) is
+    written quoted in brackets, ``spherikin['\\n']``, so that the path is one line."""
     out = ""
     for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else ("." if out else "") + str(part)
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif isinstance(part, str) and _plain_key(part):
+            out += ("." if out else "") + part
+        else:
+            out += f"[{part!r}]"
     return out
+
+
+def _plain_key(key: str) -> bool:
+    return bool(key) and key.isprintable() and not any(c.isspace() or c in ".[]" for c in key)
 
 
 def check_values(data: Any) -> tuple[str, str] | None:
