@@ -259,6 +259,11 @@ def bench_startup(repeats: int = 5) -> list[dict[str, Any]]:
     return [{"args": args, "target": target, **best_command(args, repeats)} for args, target in STARTUP]
 
 
+def _wall_target(wall: float, target: float | None) -> str:
+    """The target and verdict cells of a wall time with an upper bound (empty without one)."""
+    return f"< {target:g} s | {verdict(wall, target, higher=False)}" if target else " | "
+
+
 def startup_lines(rows: list[dict[str, Any]]) -> list[str]:
     """The table of :func:`bench_startup`."""
     lines = ["## Start-up", "",
@@ -268,10 +273,8 @@ def startup_lines(rows: list[dict[str, Any]]) -> list[str]:
              "| command | wall time | CPU time | peak memory | target | verdict |",
              "| --- | --- | --- | --- | --- | --- |"]
     for r in rows:
-        t = r["target"]
         lines.append(f"| `spherikin {' '.join(r['args'])}` | {r['wall']:.2f} s | {r['cpu']:.2f} s | "
-                     f"{r['rss_kb'] / 1024:,.0f} MB | {f'< {t:g} s' if t else ''} | "
-                     f"{verdict(r['wall'], t, higher=False) if t else ''} |")
+                     f"{r['rss_kb'] / 1024:,.0f} MB | {_wall_target(r['wall'], r['target'])} |")
     return lines + [""]
 
 
@@ -311,10 +314,9 @@ def certify_lines(rows: list[dict[str, Any]]) -> list[str]:
              "| command | verdict | boxes | paving | wall time | CPU time | target | verdict |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
-        t = r["target"]
         lines.append(f"| `spherikin certify {' '.join(r['args'])}` | {r['verdict']} | {r['boxes']:,} | "
-                     f"{r['paving']:.2f} s | {r['wall']:.2f} s | {r['cpu']:.2f} s | {f'< {t:g} s' if t else ''} | "
-                     f"{verdict(r['wall'], t, higher=False) if t else ''} |")
+                     f"{r['paving']:.2f} s | {r['wall']:.2f} s | {r['cpu']:.2f} s | "
+                     f"{_wall_target(r['wall'], r['target'])} |")
     return lines + [""]
 
 

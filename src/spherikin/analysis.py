@@ -302,8 +302,8 @@ def _analyze_compiled(mech: Mechanism, axes: FloatArray | None, tol: float) -> P
 def _compiled_relation(tables: Any, res: FloatArray, input_joint: str, tol: float,
                        v: list[float] | None = None) -> SingleDofResult:
     """The SingleDofResult of a kernel's result vector (`v`: it as a list, where the caller has it)."""
-    v = res.tolist() if v is None else v
     from .backends import single as o
+    v = res.tolist() if v is None else v
     sub = tables.sub
     poles = {name: None if math.isnan(v[3 * t]) else res[3 * t:3 * t + 3] for t, name in enumerate(RELATION_POLES)}
     return _single_result(input_joint, v[o.M8A:o.RANK_II + 1], int(v[o.TYPE]), int(v[o.PAPER_TYPE]), sub.applicable,

@@ -169,10 +169,7 @@ def certify_command(
     from ._progress import stage_bars
 
     with stage_bars(progress and not json_out, _STAGES) as update:
-        def said(stage: str, share: float) -> None:
-            if update is not None:
-                update(stage, round(100 * share), 100)
-
+        said = None if update is None else (lambda stage, share: update(stage, round(100 * share), 100))
         cert = pave(mechanism, box, types=kinds, min_width=0.5 if min_width is None else min_width, held=held,
                     branch=branch, jobs=jobs, progress=said)
     data = cert.as_dict()
